@@ -110,11 +110,12 @@ def interrupt_exit_status():
 
 
 def load_scenario_or_exit(name_or_path: str, overrides=()):
-    """Load and validate a scenario; a bad file or override becomes one line and exit code 2."""
-    from weaver_sandbox.config.scenario import ScenarioError, load_scenario
+    """Load and validate a scenario to run it, its plug-ins built once (:func:`config.scenario.check_build`);
+    a bad file or override, or a plug-in failing to build (any exception), becomes one line and exit code 2."""
+    from weaver_sandbox.config.scenario import ScenarioError, check_build, load_scenario
 
     try:
-        return load_scenario(name_or_path, overrides)
+        return check_build(load_scenario(name_or_path, overrides), str(name_or_path))
     except ScenarioError as exc:
         raise UserInputError(str(exc)) from None
 

@@ -29,7 +29,7 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
     if workers is not None and scheduler is not None:
         raise UserInputError("--workers applies to local processes; with --scheduler the Dask cluster's workers run")
     try:
-        design = sw.load_sweep(sweep_file)
+        design = sw.load_sweep(sweep_file, import_files=not dry_run)  # a dry run imports no plug-in file
     except sw.SweepError as exc:
         raise UserInputError(str(exc)) from None
     out_dir = checked_sweep_dir(out_dir, design.name)

@@ -2,7 +2,9 @@
 
 The parameters stay plain dicts (picklable for worker processes), but are checked at load time
 against the plug-in's ``Params`` dataclass (:func:`weaver_sandbox.core.controllers.params.parse_params`),
-so an unknown or mistyped parameter fails with the file and ``controller.leg_params.KEY``.
+so an unknown or mistyped parameter fails with the file and ``controller.leg_params.KEY``. A leg
+plug-in in a file of the user's is imported (and its parameters checked) only when the validation
+may import files (:func:`weaver_sandbox.config.trust.deferred`): validation alone leaves it unread.
 """
 
 from __future__ import annotations
@@ -10,11 +12,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 from pydantic_core import InitErrorDetails
 
 from weaver_sandbox.config.errors import allowed_hint
 from weaver_sandbox.config.sections import StrictModel, finite_tree
+from weaver_sandbox.config.trust import deferred, is_file_plugin
+from weaver_sandbox.core.plugins import quoted
 
 
 def _error(loc: tuple[str, ...], value: Any, message: str) -> InitErrorDetails:
@@ -30,7 +34,7 @@ def _param_errors(params_cls: type, given: Mapping[str, Any], field: str, owner:
     for key, value in given.items():
         if key not in allowed:
             hint = allowed_hint(key, allowed)
-            errors.append(_error((field, key), value, f"unknown parameter {key!r} of {owner} ({hint})"))
+            errors.append(_error((field, key), value, f"unknown parameter {quoted(key)} of {owner} ({hint})"))
             continue
         try:
             parse_params(params_cls, {key: value}, owner)
@@ -53,7 +57,7 @@ def _plugin(name: str, kind: str, field: str) -> tuple[type | None, list[InitErr
     except ValueError as exc:
         return None, [_error((field,), name, str(exc))]
     if cls.kind != kind:
-        return None, [_error((field,), name, f"{name!r} is a {cls.kind} plug-in, expected a {kind} plug-in")]
+        return None, [_error((field,), name, f"{quoted(name)} is a {cls.kind} plug-in, expected a {kind} plug-in")]
     return cls, []
 
 
@@ -86,10 +90,12 @@ class ControllerSelection(StrictModel):
         return "inclination" if self.inclination else "none"
 
     @model_validator(mode="after")
-    def _plugins_accept_params(self) -> ControllerSelection:
-        leg_cls, errors = _plugin(self.leg, "leg", "leg")
+    def _plugins_accept_params(self, info: ValidationInfo) -> ControllerSelection:
+        leg_cls, errors = None, []
+        if not (deferred(info) and is_file_plugin("controller", self.leg)):
+            leg_cls, errors = _plugin(self.leg, "leg", "leg")
         if leg_cls is not None:
-            errors += _param_errors(leg_cls.Params, self.leg_params, "leg_params", f"leg plug-in {self.leg!r}")
+            errors += _param_errors(leg_cls.Params, self.leg_params, "leg_params", f"leg plug-in {quoted(self.leg)}")
         if not self.inclination and self.inclination_params:
             errors.append(_error(("inclination_params",), self.inclination_params,
                                  "given but inclination is off (set inclination: true)"))

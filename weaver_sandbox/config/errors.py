@@ -4,7 +4,8 @@
 the file's author: bounds as ``must be <= 60 (got 75)``, an unknown key with a did-you-mean and the
 allowed keys of its section, wrong types as ``must be a number (got 'steep')``. Pass the pairs to
 :class:`weaver_sandbox.config.loader.ConfigError` (or a subclass), or use :func:`format_validation_error`
-for one line ``SOURCE: KEY: PROBLEM (and N more problem(s))``.
+for one line ``SOURCE: KEY: PROBLEM (and N more problem(s))``. Every part is bounded: key parts are
+clipped to :data:`MAX_KEY_CHARS`, values are shown clipped (``show_value``), problems to 400 characters.
 """
 
 from __future__ import annotations
@@ -26,13 +27,24 @@ _BOUNDS = {"less_than_equal": ("<=", "le"), "less_than": ("<", "lt"),
 _SIMPLE = {"float_type": "a number", "int_type": "an integer", "string_type": "a string",
            "bool_type": "true or false", "list_type": "a list"}
 _FIXED = {"missing": "required key missing", "string_too_short": "must not be empty"}
+#: Longest key part shown in a message, and longest unknown word a did-you-mean is looked up for.
+MAX_KEY_CHARS = 60
+MAX_HINT_WORD = 100
+
+
+def clip_key(part: str) -> str:
+    """One part of a dotted key, clipped to :data:`MAX_KEY_CHARS` characters (``...``)."""
+    return part if len(part) <= MAX_KEY_CHARS else part[: MAX_KEY_CHARS - 3] + "..."
 
 
 def allowed_hint(word: str, allowed: Sequence[str], limit: int = 120) -> str:
     """``did you mean 'x'? allowed: a, b, ...`` for an unknown ``word`` (the list clipped to ``limit``
     characters); a name that starts with ``word`` is preferred over a merely similar one."""
-    prefixed = [a for a in allowed if a.startswith(word)]
-    close = prefixed[:1] or difflib.get_close_matches(word, list(allowed), n=1, cutoff=0.5)
+    if len(word) > MAX_HINT_WORD:  # nothing allowed is that long; difflib would take minutes on megabytes
+        prefixed, close = [], []
+    else:
+        prefixed = [a for a in allowed if a.startswith(word)]
+        close = prefixed[:1] or difflib.get_close_matches(word, list(allowed), n=1, cutoff=0.5)
     hint = f"did you mean {close[0]!r}? " if close else ""
     listed = ", ".join(allowed) or "none"
     return hint + "allowed: " + (listed if len(listed) <= limit else listed[: limit - 4].rsplit(", ", 1)[0] + ", ...")
@@ -102,6 +114,8 @@ def describe_error(error: Mapping[str, Any], keys: list[str], context: _Context)
         return f"must be a finite number (got {show_value(got)})"
     if kind in ("too_short", "too_long"):
         return context.length(kind, keys, ctx)
+    if kind == "string_too_long":
+        return f"must be at most {ctx.get('max_length')} characters (got {len(got) if isinstance(got, str) else '?'})"
     if kind in _SIMPLE:
         shown = repr(got) if isinstance(got, float) else show_value(got)  # 850.0, not 850, for "an integer"
         return f"must be {_SIMPLE[kind]} (got {shown})"
@@ -122,7 +136,7 @@ def validation_problems(exc: ValidationError, data: Any, root: type[BaseModel],
     problems = []
     for error in exc.errors():
         keys = [str(p) for p in error["loc"] if not str(p).startswith("function-")]
-        problems.append((".".join(keys), describe_error(error, keys, context)))
+        problems.append((".".join(clip_key(k) for k in keys), describe_error(error, keys, context)))
     return problems
 
 

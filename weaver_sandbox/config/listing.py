@@ -11,7 +11,7 @@ def list_scenarios() -> list[tuple[str, str]]:
     rows = []
     for name, path in scenario_files():
         try:
-            rows.append((name, load_scenario(path).description))
+            rows.append((name, load_scenario(path, import_files=False).description))
         except ScenarioError as exc:
             rows.append((name, f"INVALID: {exc}"))
     return rows

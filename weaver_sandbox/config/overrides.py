@@ -1,6 +1,7 @@
 """``key.path=value`` overrides of a parsed config mapping (the CLI's ``--set``), applied before
 validation so they are checked like the file. Values are parsed as YAML (``terrain.angle_deg=25``,
-``goal.distance_m=null``, ``terrain={type: testbed}``)."""
+``goal.distance_m=null``, ``terrain={type: testbed}``). Messages quote an override clipped to 80
+characters, so a megabyte ``--set`` gives one short line."""
 
 from __future__ import annotations
 
@@ -13,15 +14,20 @@ import yaml
 from weaver_sandbox.config.loader import ConfigError, ErrorFactory, load_yaml_text, show_value
 
 
+#: Longest dotted key an override may have (the longest real one is under 60 characters).
+MAX_OVERRIDE_KEY_CHARS = 200
+
+
 def parse_override(text: str, shown: str, error: ErrorFactory = ConfigError) -> tuple[list[str], Any]:
     """Split ``key.path=value`` into key parts and the YAML-parsed value."""
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise error(shown, [(f"override {text!r}", "must look like key.path=value")])
+        raise error(shown, [(f"override {show_value(text)}", "must look like key.path=value")])
     parts = key.split(".")
-    if any(not re.fullmatch(r"[A-Za-z0-9_]+", p) for p in parts):
-        raise error(shown, [(f"override {text!r}", f"bad key {key!r} (dotted names like terrain.angle_deg)")])
+    if len(key) > MAX_OVERRIDE_KEY_CHARS or any(not re.fullmatch(r"[A-Za-z0-9_]+", p) for p in parts):
+        raise error(shown, [(f"override {show_value(text)}",
+                             f"bad key {show_value(key)} (dotted names like terrain.angle_deg)")])
     try:
         value = load_yaml_text(raw) if raw.strip() else None
     except (yaml.YAMLError, ValueError) as exc:
@@ -48,15 +54,15 @@ def apply_override(data: dict, parts: Sequence[str], value: Any, *, shown: str, 
                 node = node[part]
         elif isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
-                raise error(shown, [(where, f"no list item {part} (override {text!r})")])
+                raise error(shown, [(where, f"no list item {part} (override {show_value(text)})")])
             if last:
                 node[int(part)] = value
             else:
                 node = node[int(part)]
         else:
             parent = ".".join(parts[:depth])
-            raise error(shown, [(parent, f"is {show_value(node)}, not a mapping, so override {text!r} cannot set "
-                                 f"{where}")])
+            raise error(shown, [(parent, f"is {show_value(node)}, not a mapping, so override {show_value(text)} "
+                                 f"cannot set {where}")])
 
 
 def apply_overrides(data: dict, overrides: Sequence[str], *, shown: str,
@@ -78,5 +84,5 @@ def blame_overrides(problems: Sequence[tuple[str, str]], applied: dict[str, str]
     out = []
     for key, problem in problems:
         source = [t for k, t in applied.items() if key == k or key.startswith(k + ".") or k.startswith(key + ".")]
-        out.append((key, problem + f" (set by override {source[-1]!r})" if source else problem))
+        out.append((key, problem + f" (set by override {show_value(source[-1])})" if source else problem))
     return out

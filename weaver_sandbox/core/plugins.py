@@ -10,6 +10,11 @@ One :class:`PluginRegistry` per kind of plug-in (controllers, terrain types). A 
    read afresh on every lookup;
 3. a direct target: ``"package.module:Class"`` or ``"path/to/file.py:Class"`` (relative paths are taken
    from ``base_dir``, else the working directory).
+
+Whatever a lookup finds must be a class (``"os:system"`` is refused by name, not called). This module
+trusts its caller: where a target may come from (a file may name plug-in files only in its own folder
+tree, module targets only on the command line) is decided by :func:`confine_file_target` and the
+config layer (:mod:`weaver_sandbox.config.trust`) before a target reaches a registry.
 """
 
 from __future__ import annotations
@@ -25,15 +30,23 @@ from types import MappingProxyType
 from typing import Any
 
 _TARGET_FORM = "'package.module:Class' or 'file.py:Class'"
+#: Most characters of a name or target quoted in an error message.
+SHOWN_CHARS = 120
+
+
+def quoted(text: object) -> str:
+    """``repr`` of a name or target for an error message, clipped to :data:`SHOWN_CHARS` (``...``)."""
+    text = str(text)
+    return repr(text if len(text) <= SHOWN_CHARS else text[: SHOWN_CHARS - 3] + "...")
 
 
 def split_target(target: str) -> tuple[str, str]:
     """(module or file, attribute) of a ``"where:Attr"`` target; ValueError if it has not that form."""
     if not isinstance(target, str) or target.count(":") < 1:
-        raise ValueError(f"plug-in target must look like {_TARGET_FORM}, got {target!r}")
+        raise ValueError(f"plug-in target must look like {_TARGET_FORM}, got {quoted(target)}")
     where, _, attr = target.rpartition(":")
     if not where or not attr.isidentifier():
-        raise ValueError(f"plug-in target must look like {_TARGET_FORM}, got {target!r}")
+        raise ValueError(f"plug-in target must look like {_TARGET_FORM}, got {quoted(target)}")
     return where, attr
 
 
@@ -55,6 +68,31 @@ def absolute_target(target: str, base_dir: str | Path | None = None) -> str:
         return target
     path, attr = ft
     return f"{(Path(base_dir or Path.cwd()) / path).resolve()}:{attr}"
+
+
+def confine_file_target(target: str, roots: list[Path]) -> str:
+    """A ``"file.py:Class"`` target named in a file, made absolute against ``roots[0]`` (the file's
+    folder) and checked to lie, symlinks resolved, inside one of ``roots``; ValueError otherwise (the
+    file is never imported here)."""
+    path, attr = file_target(target) or (None, "")
+    if path is None:
+        raise ValueError(f"not a file target: {quoted(target)}")
+    if str(path).startswith("~"):
+        raise ValueError(f"file plug-in {quoted(target)}: '~' is not expanded in files; give a path inside "
+                         f"{roots[0]}")
+    try:
+        resolved = (roots[0] / path).resolve()  # an absolute path stays itself; symlinks are followed
+        inside = any(resolved.is_relative_to(root.resolve()) for root in roots)
+        found = resolved.is_file()
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"file plug-in {quoted(target)}: unusable path ({type(exc).__name__})") from None
+    if not inside:
+        raise ValueError(f"file plug-in {quoted(target)} resolves to {quoted(resolved)}, outside {roots[0]} "
+                         "(a file may name plug-in files only in its own folder tree; give this one on the "
+                         "command line instead)")
+    if not found:
+        raise ValueError(f"file plug-in {quoted(target)}: file not found: {quoted(resolved)}")
+    return f"{resolved}:{attr}"
 
 
 def import_file(path: Path, what: str = "plug-in") -> Any:
@@ -80,23 +118,23 @@ def import_file(path: Path, what: str = "plug-in") -> Any:
 def import_target(target: str, base_dir: str | Path | None = None, what: str = "plug-in",
                   shown: str | None = None) -> Any:
     """The object a ``"module:Attr"`` or ``"file.py:Attr"`` target names; ValueError naming ``shown``."""
-    shown = target if shown is None else shown
+    label = quoted(target if shown is None else shown)
     where, attr = split_target(target)
     if file_target(target) is not None:
         path = Path(where).expanduser()
         if not path.is_absolute():
             path = Path(base_dir or Path.cwd()) / path
         if not path.is_file():
-            raise ValueError(f"{what} file not found: {path} (from {shown!r})")
+            raise ValueError(f"{what} file not found: {path} (from {label})")
         module = import_file(path, what)
     else:
         try:
             module = importlib.import_module(where)
         except ImportError as exc:
-            raise ValueError(f"cannot import {what} module {where!r} (from {shown!r}): {exc}") from None
+            raise ValueError(f"cannot import {what} module {where!r} (from {label}): {exc}") from None
     obj = getattr(module, attr, None)
     if obj is None:
-        raise ValueError(f"{what} {shown!r}: {where} has no attribute {attr!r}")
+        raise ValueError(f"{what} {label}: {where} has no attribute {attr!r}")
     return obj
 
 
@@ -115,11 +153,12 @@ class PluginRegistry:
         """Register ``name`` for ``target``. Re-registering the same target is a no-op; a different
         target for a taken name raises ValueError."""
         if not isinstance(name, str) or not name or ":" in name:
-            raise ValueError(f"plug-in name must be a non-empty string without ':', got {name!r}")
+            raise ValueError(f"plug-in name must be a non-empty string without ':', got {quoted(name)}")
         split_target(target)
+        target = absolute_target(target)  # the name means this file wherever a worker process runs
         old = self._specs.get(name)
         if old is not None and old != target:
-            raise ValueError(f"{self.what} {name!r} is already registered as {old!r}")
+            raise ValueError(f"{self.what} {quoted(name)} is already registered as {quoted(old)}")
         self._specs[name] = target
 
     def entry_points(self) -> dict[str, str]:
@@ -145,13 +184,27 @@ class PluginRegistry:
         for name, target in registrations.items():
             self.register(name, target)
 
+    def target(self, name_or_target: str) -> str:
+        """The target a registered name or entry point stands for (a direct target: itself)."""
+        return self.registered().get(name_or_target, name_or_target)
+
+    def installed(self, name_or_target: str) -> bool:
+        """True for a known name and for the target of a built-in, a registration or an entry point."""
+        known = self.registered()
+        return name_or_target in known or name_or_target in known.values()
+
     def load(self, name_or_target: str, base_dir: str | Path | None = None) -> type:
-        """The plug-in class for a registered name, an entry point or a direct target."""
-        target = self.registered().get(name_or_target, name_or_target)
+        """The plug-in class for a registered name, an entry point or a direct target; ValueError if the
+        target names anything but a class that passes the registry's check."""
+        target = self.target(name_or_target)
         if ":" not in target:
             known = ", ".join(sorted(self.registered()))
-            raise ValueError(f"unknown {self.what} {name_or_target!r}; available: {known} (or give {_TARGET_FORM})")
+            raise ValueError(f"unknown {self.what} {quoted(name_or_target)}; available: {known} "
+                             f"(or give {_TARGET_FORM})")
         cls = import_target(target, base_dir, self.what, shown=name_or_target)
+        if not isinstance(cls, type):
+            raise ValueError(f"{self.what} {quoted(name_or_target)}: {quoted(target)} is a {type(cls).__name__}, "
+                             "not a class")
         if self._check is not None:
             self._check(cls, name_or_target)
         return cls

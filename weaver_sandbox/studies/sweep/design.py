@@ -90,8 +90,14 @@ def _problem(path: Path, exc: ValidationError, data: dict) -> SweepError:
     return SweepError(format_validation_error(str(path), exc, data, SweepFile, limit=1))
 
 
-def load_sweep(path: str | os.PathLike, *, check_controllers: bool = True) -> Sweep:
+def load_sweep(path: str | os.PathLike, *, check_controllers: bool = True, import_files: bool = True) -> Sweep:
     """Read, validate and expand a sweep file; every run's scenario is loaded and validated here.
+
+    Plug-ins the sweep file names (in ``set``, ``grid``, ``random``) follow the rules of a file
+    (:mod:`weaver_sandbox.config.trust`): plug-in files only in the sweep file's folder tree, module
+    targets only if installed. ``import_files=False`` (``--dry-run``) imports no plug-in file: their
+    own checks (and the trial build of their stacks) wait for a real run; the run ids of a design
+    whose terrain type is a plug-in file are then computed from the section as written.
 
     Raises :class:`SweepError` (one line) for a bad file, a bad key or value, or a run whose
     scenario or controller parameters would be rejected.
@@ -102,13 +108,13 @@ def load_sweep(path: str | os.PathLike, *, check_controllers: bool = True) -> Sw
         spec = SweepFile.model_validate(data)
     except ValidationError as exc:
         raise _problem(path, exc, data) from None
-    runs = _expand(path, spec)
+    runs = _expand(path, spec, import_files)
     if check_controllers:
-        _check_controllers(path, runs)
+        _check_controllers(path, runs, import_files)
     return Sweep(path=path, name=spec.name or path.stem, spec=spec, runs=runs)
 
 
-def _expand(path: Path, spec: SweepFile) -> list[SweepRun]:
+def _expand(path: Path, spec: SweepFile, import_files: bool = True) -> list[SweepRun]:
     """The runs of the design in its fixed order, each scenario loaded (once per distinct overrides)."""
     from weaver_sandbox.config.scenario import ScenarioError, load_scenario
 
@@ -130,7 +136,8 @@ def _expand(path: Path, spec: SweepFile) -> list[SweepRun]:
             key = (targets[base], tuple(overrides))
             if key not in cache:
                 try:
-                    cache[key] = load_scenario(targets[base], overrides)
+                    cache[key] = load_scenario(targets[base], overrides, import_files=import_files,
+                                               overrides_from=path)
                 except ScenarioError as exc:
                     raise fail(path, _where(index, base, params), str(exc)) from None
             sc = cache[key]
@@ -153,22 +160,32 @@ def _base_ref(base: str, sweep_path: Path) -> str | Path:
     return p if p.is_absolute() else (sweep_path.parent / p).resolve()
 
 
-def _check_controllers(path: Path, runs: Sequence[SweepRun]) -> None:
-    """Build each distinct controller stack once (no physics): plug-in names and parameters are only
-    checked there, and a typo should fail before hours of runs, not in every one of them."""
+def _check_controllers(path: Path, runs: Sequence[SweepRun], import_files: bool = True) -> None:
+    """Build each distinct plug-in set and controller stack once (no physics): plug-in parameters are
+    only checked there, and a typo should fail before hours of runs, not in every one of them. Without
+    ``import_files`` a stack with a plug-in file is left for the run."""
     import json
+
+    from weaver_sandbox.config.scenario import ScenarioError, check_build
+    from weaver_sandbox.config.trust import is_file_plugin
 
     seen: set[str] = set()
     for run in runs:
         sc = run.scenario
-        key = json.dumps([sc.controller.model_dump(mode="json"), sc.gait.model_dump(mode="json")], sort_keys=True)
-        if key in seen:
+        key = json.dumps([sc.controller.model_dump(mode="json"), sc.gait.model_dump(mode="json"),
+                          sc.terrain.type], sort_keys=True)
+        if key in seen or (not import_files and is_file_plugin("controller", sc.controller.leg)):
             continue
         seen.add(key)
+        where = _where(run.index, run.base, run.params)
         try:
+            if import_files:
+                check_build(sc, run.base)
             check_controller(sc)
-        except (ValueError, TypeError, ImportError) as exc:
-            raise fail(path, _where(run.index, run.base, run.params), str(exc)) from None
+        except ScenarioError as exc:
+            raise fail(path, where, str(exc)) from None
+        except Exception as exc:  # noqa: BLE001 -- a plug-in may raise anything: one line, not a traceback
+            raise fail(path, where, f"{type(exc).__name__}: {exc}") from None
 
 
 def run_id(scenario) -> str:

@@ -26,14 +26,24 @@ class SweepError(ValueError):
     """Bad sweep input; ``str()`` is one line ``FILE: KEY: PROBLEM``."""
 
 
-def one_line(problem: str) -> str:
-    """``problem`` with its whitespace (newlines included) collapsed to single spaces."""
-    return " ".join(str(problem).split())
+#: Longest problem text and longest key (a run's description) of one sweep error line.
+MAX_PROBLEM_CHARS = 600
+MAX_KEY_CHARS = 200
+#: Longest ``description`` of a sweep file (characters), as for a scenario.
+MAX_DESCRIPTION_CHARS = 4000
+
+
+def one_line(problem: str, limit: int | None = None) -> str:
+    """``problem`` with its whitespace (newlines included) collapsed to single spaces, clipped to
+    ``limit`` characters (``...``) if given."""
+    flat = " ".join(str(problem).split())
+    return flat if limit is None or len(flat) <= limit else flat[: limit - 3] + "..."
 
 
 def fail(path: Path | str, key: str, problem: str) -> SweepError:
-    """The :class:`SweepError` ``PATH: KEY: PROBLEM`` (``PATH: PROBLEM`` without a key)."""
-    return SweepError(f"{path}: {key}: {one_line(problem)}" if key else f"{path}: {one_line(problem)}")
+    """The :class:`SweepError` ``PATH: KEY: PROBLEM`` (``PATH: PROBLEM`` without a key), every part bounded."""
+    shown, problem = one_line(path, MAX_KEY_CHARS), one_line(problem, MAX_PROBLEM_CHARS)
+    return SweepError(f"{shown}: {one_line(key, MAX_KEY_CHARS)}: {problem}" if key else f"{shown}: {problem}")
 
 
 class _Strict(BaseModel):
@@ -102,7 +112,7 @@ class SweepFile(_Strict):
     """A sweep file: base scenario(s), fixed overrides, the design (grid, random), seeds, metrics, plot."""
 
     name: str | None = Field(None, min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.\-]+$")
-    description: str = ""
+    description: str = Field("", max_length=MAX_DESCRIPTION_CHARS)
     base: str | list[str] = Field(min_length=1)
     set: list[str] = Field(default_factory=list)
     grid: dict[str, list[Value]] = Field(default_factory=dict)
@@ -184,4 +194,4 @@ class SweepFile(_Strict):
 
 def _check_key(key: str) -> None:
     if not _KEY_RE.match(key):
-        raise ValueError(f"bad key {key!r} (dotted scenario keys like controller.leg_params.omega0_rad_s)")
+        raise ValueError(f"bad key {one_line(repr(key), 80)} (dotted scenario keys like controller.leg_params.omega0_rad_s)")
