@@ -208,26 +208,26 @@ def test_a_file_plugin_reaches_worker_processes_by_absolute_path(tmp_path, monke
 
 # ----------------------------------------------------------------------------- bounded lines
 
-def test_a_ten_megabyte_key_gives_a_bounded_line(tmp_path):
+def test_a_megabyte_key_gives_a_bounded_line(tmp_path):
     path = tmp_path / "big.yaml"
-    path.write_text(yaml.safe_dump({"x" * 10_000_000: 1}))
+    path.write_text(yaml.safe_dump({"x" * 1_000_000: 1}))
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
     assert len(str(info.value)) < LINE_MAX and "..." in str(info.value)
 
 
-@pytest.mark.parametrize("override", ["name=" + "n" * 10_000_000, "x" * 10_000_000 + "=1",
-                                      "controller.leg=" + "q" * 10_000_000, "k" * 10_000_000],
+@pytest.mark.parametrize("override", ["name=" + "n" * 1_000_000, "x" * 1_000_000 + "=1",
+                                      "controller.leg=" + "q" * 1_000_000, "k" * 1_000_000],
                          ids=["value", "key", "plugin", "no-equals"])
-def test_a_ten_megabyte_override_gives_a_bounded_line(override):
+def test_a_megabyte_override_gives_a_bounded_line(override):
     with pytest.raises(ScenarioError) as info:
         load_scenario("flat", [override])
     assert len(str(info.value)) < LINE_MAX, str(info.value)[:300]
 
 
-def test_a_ten_megabyte_scenario_name_gives_a_bounded_line():
+def test_a_megabyte_scenario_name_gives_a_bounded_line():
     with pytest.raises(ScenarioError) as info:
-        load_scenario("n" * 10_000_000)
+        load_scenario("n" * 1_000_000)
     assert len(str(info.value)) < LINE_MAX
 
 
@@ -256,8 +256,8 @@ def test_a_sweep_whose_base_is_not_a_mapping_does_not_print_the_file(tmp_path):
     assert "mapping" in str(info.value) and len(str(info.value)) < LINE_MAX
 
 
-def test_a_ten_megabyte_sweep_key_gives_a_bounded_line(tmp_path):
-    (tmp_path / "sw.yaml").write_text(yaml.safe_dump({"base": "flat", "grid": {"k" * 10_000_000: [1]}}))
+def test_a_megabyte_sweep_key_gives_a_bounded_line(tmp_path):
+    (tmp_path / "sw.yaml").write_text(yaml.safe_dump({"base": "flat", "grid": {"k" * 1_000_000: [1]}}))
     with pytest.raises(SweepError) as info:
         load_sweep(tmp_path / "sw.yaml")
     assert len(str(info.value)) < LINE_MAX

@@ -296,8 +296,12 @@ def test_a_relative_plugin_file_in_a_scenario_is_found_next_to_the_scenario(tmp_
     s = load_scenario(tmp_path / "student" / "walk.yaml")
     assert s.controller.leg == f"{(folder / 'near.py').resolve()}:NearLeg"
     assert type(stack_from_scenario(s, dt_s=1 / 38).leg).__name__ == "NearLeg"
-    # the resolved dump, written into a results folder, still names the same file and repeats the run
-    again = load_scenario(s.dump_resolved(tmp_path / "results" / "run" / "scenario.yaml"))
+    # the resolved dump, written into a results folder, names the same file by its absolute path: outside
+    # the results folder, so it is refused unless the caller trusts the plug-in's folder (issue 15)
+    dumped = s.dump_resolved(tmp_path / "results" / "run" / "scenario.yaml")
+    with pytest.raises(ScenarioError, match="outside"):
+        load_scenario(dumped)
+    again = load_scenario(dumped, plugin_roots=[folder])
     assert again == s and again.to_yaml() == s.to_yaml()
     assert type(stack_from_scenario(again, dt_s=1 / 38).leg).__name__ == "NearLeg"
 

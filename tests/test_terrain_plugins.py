@@ -26,7 +26,8 @@ def test_the_file_target_is_stored_absolute_and_validated_by_its_config(tmp_path
     sc = load_scenario(STAIRS)
     assert sc.terrain.type == f"{(ROOT / 'tutorials' / 'my_stairs.py').resolve()}:Stairs"
     assert type(sc.terrain).__name__ == "StairsConfig" and sc.terrain.steps == 4
-    assert load_scenario(sc.dump_resolved(tmp_path / "run" / "scenario.yaml")) == sc
+    dumped = sc.dump_resolved(tmp_path / "run" / "scenario.yaml")  # names the file outside its folder (issue 15)
+    assert load_scenario(dumped, plugin_roots=[ROOT / "tutorials"]) == sc
 
 
 @pytest.mark.parametrize(("override", "key", "problem"), [

@@ -52,7 +52,10 @@ def _from_file(section: str, key: str, value: str, roots: Sequence[Path]) -> str
         if section == "operator":
             raise ValueError("operator plug-ins named in a file must be registered names "
                              f"({', '.join(sorted(registry.registered()))}); give {quoted(value)} on the command line")
-        return confine_file_target(value, list(roots))
+        try:
+            return confine_file_target(value, list(roots))
+        except ValueError as exc:
+            raise ValueError(f"{exc}; give it on the command line instead (--set {section}.{key}=PATH:Class)") from None
     if ":" in value:
         raise ValueError(f"module target {quoted(value)} in a file: a file may name only installed plug-ins "
                          f"({', '.join(sorted(registry.registered()))}) or plug-in files in its own folder; "

@@ -87,9 +87,8 @@ def confine_file_target(target: str, roots: list[Path]) -> str:
     except (OSError, ValueError) as exc:
         raise ValueError(f"file plug-in {quoted(target)}: unusable path ({type(exc).__name__})") from None
     if not inside:
-        raise ValueError(f"file plug-in {quoted(target)} resolves to {quoted(resolved)}, outside {roots[0]} "
-                         "(a file may name plug-in files only in its own folder tree; give this one on the "
-                         "command line instead)")
+        raise ValueError(f"file plug-in {quoted(target)} is outside {roots[0]} (it resolves to {quoted(resolved)}); "
+                         "a file may name plug-in files only in its own folder tree")
     if not found:
         raise ValueError(f"file plug-in {quoted(target)}: file not found: {quoted(resolved)}")
     return f"{resolved}:{attr}"
