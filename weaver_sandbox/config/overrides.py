@@ -13,7 +13,6 @@ import yaml
 
 from weaver_sandbox.config.loader import ConfigError, ErrorFactory, load_yaml_text, show_value
 
-
 #: Longest dotted key an override may have (the longest real one is under 60 characters).
 MAX_OVERRIDE_KEY_CHARS = 200
 

@@ -194,4 +194,5 @@ class SweepFile(_Strict):
 
 def _check_key(key: str) -> None:
     if not _KEY_RE.match(key):
-        raise ValueError(f"bad key {one_line(repr(key), 80)} (dotted scenario keys like controller.leg_params.omega0_rad_s)")
+        raise ValueError(f"bad key {one_line(repr(key), 80)} "
+                         "(dotted scenario keys like controller.leg_params.omega0_rad_s)")
