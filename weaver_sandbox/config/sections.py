@@ -121,6 +121,28 @@ class Servo(StrictModel):
     current_noise_a: float = Field(0.01, ge=0, le=1, description="std of present current noise (A)")
 
 
+class PhysicsUncertainty(StrictModel):
+    """Scale factors (1 = the sourced value) on the servo parameters whose sources leave them
+    uncertain, for sensitivity sweeps; values and uncertainty ranges: docs/parameters.md.
+
+    ``thermal_resistance_scale`` multiplies both thermal resistances (winding-housing,
+    housing-ambient), ``thermal_capacity_scale`` both heat capacities; ``gear_friction_scale`` every
+    term of the identified gearbox friction budget (K_c, K_cs and the load terms K_m, K_e, K_ms, K_es,
+    K_mq, K_eq), ``gear_viscous_scale`` its viscous K_v. The feet's friction coefficients are scaled
+    by ``terrain.friction`` (Bullet multiplies it with each foot's mu_s / mu_k).
+    """
+
+    thermal_resistance_scale: float = Field(1.0, ge=0.25, le=4, description="x Rth of every motor (-)")
+    thermal_capacity_scale: float = Field(1.0, ge=0.25, le=4, description="x heat capacity of every motor (-)")
+    gear_friction_scale: float = Field(1.0, ge=0.25, le=4, description="x gearbox friction budget terms (-)")
+    gear_viscous_scale: float = Field(1.0, ge=0.25, le=4, description="x gearbox viscous friction K_v (-)")
+
+    def servo_scales(self) -> dict[str, float]:
+        """The factors as keyword arguments of :func:`weaver_sandbox.core.servo_params.scaled_parameters`."""
+        return {"thermal_resistance": self.thermal_resistance_scale, "thermal_capacity": self.thermal_capacity_scale,
+                "gear_friction": self.gear_friction_scale, "gear_viscous": self.gear_viscous_scale}
+
+
 class Sim(StrictModel):
     """Simulation rates. The physics rate must be an integer multiple of the control rate, so each
     control period is a whole number of physics steps (default 1140 Hz = 30 x the 38 Hz servo bus)."""
@@ -129,6 +151,7 @@ class Sim(StrictModel):
     control_rate_hz: float = Field(38.0, gt=0, le=1000, validate_default=True)
     imu: Imu = Field(default_factory=Imu, validate_default=True)
     servo: Servo = Field(default_factory=Servo)
+    uncertainty: PhysicsUncertainty = Field(default_factory=PhysicsUncertainty)
 
     @field_validator("control_rate_hz")
     @classmethod

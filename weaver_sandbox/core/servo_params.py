@@ -8,7 +8,7 @@ source and uncertainty of every entry: docs/parameters.md.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 from weaver_sandbox.core.robot import ServoSpec
 
@@ -108,6 +108,34 @@ MX106_PARAMETERS = ServoParameters(
 )
 
 IDENTIFIED: dict[str, ServoParameters] = {"MX-64": MX64_PARAMETERS, "MX-106": MX106_PARAMETERS}
+
+
+#: The friction budget terms :func:`scaled_parameters` scales by ``gear_friction`` (all but the
+#: Stribeck speed and exponent, which shape the budget instead of sizing it, and the viscous term).
+BUDGET_TERMS = ("base_nm", "stribeck_nm", "load_motor", "load_external", "load_motor_stribeck",
+                "load_external_stribeck", "quad_motor_per_nm", "quad_external_per_nm")
+
+
+def scaled_parameters(p: ServoParameters, *, thermal_resistance: float = 1.0, thermal_capacity: float = 1.0,
+                      gear_friction: float = 1.0, gear_viscous: float = 1.0) -> ServoParameters:
+    """``p`` with its uncertain parameters scaled: both thermal resistances by ``thermal_resistance``,
+    both heat capacities by ``thermal_capacity`` (time constants tau = C Rth by their product), the
+    friction budget terms (:data:`BUDGET_TERMS`) by ``gear_friction`` and K_v by ``gear_viscous``.
+    All factors 1 returns ``p`` itself."""
+    factors = (thermal_resistance, thermal_capacity, gear_friction, gear_viscous)
+    if any(not f > 0.0 for f in factors):
+        raise ValueError(f"scale factors must be > 0, got {factors}")
+    if factors == (1.0, 1.0, 1.0, 1.0):
+        return p
+    t = p.thermal
+    tau = thermal_resistance * thermal_capacity
+    thermal = replace(t, rth_winding_housing_k_per_w=t.rth_winding_housing_k_per_w * thermal_resistance,
+                      rth_housing_ambient_k_per_w=t.rth_housing_ambient_k_per_w * thermal_resistance,
+                      tau_winding_s=t.tau_winding_s * tau, tau_housing_s=t.tau_housing_s * tau)
+    f = p.friction
+    scaled = {k.name: getattr(f, k.name) * gear_friction for k in fields(f) if k.name in BUDGET_TERMS}
+    friction = replace(f, viscous_nm_s_per_rad=f.viscous_nm_s_per_rad * gear_viscous, **scaled)
+    return replace(p, thermal=thermal, friction=friction)
 
 
 def servo_parameters(spec: ServoSpec) -> ServoParameters:

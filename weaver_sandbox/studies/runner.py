@@ -130,10 +130,14 @@ def scaled_servo_parameters(spec, kt_scale: float, resistance_scale: float):
     return dataclasses.replace(p, motor=motor)
 
 
-def servo_units(specs, kt_scale: np.ndarray, resistance_scale: np.ndarray) -> dict:
+def servo_units(specs, kt_scale: np.ndarray, resistance_scale: np.ndarray, uncertainty=None) -> dict:
     """The servo-spread hook: ``ServoBank`` construction arguments for units whose torque constant and
-    winding resistance are the identified ones times the per-servo scales ((n,) each)."""
-    params = [scaled_servo_parameters(s, float(a), float(b))
+    winding resistance are the identified ones times the per-servo scales ((n,) each), and whose
+    uncertain parameters are scaled by ``uncertainty`` (``sim.uncertainty``, default none)."""
+    from weaver_sandbox.core.servo_params import scaled_parameters
+
+    factors = uncertainty.servo_scales() if uncertainty is not None else {}
+    params = [scaled_parameters(scaled_servo_parameters(s, float(a), float(b)), **factors)
               for s, a, b in zip(specs, kt_scale, resistance_scale, strict=True)]
     return {"specs": list(specs), "parameters": params}
 
@@ -150,7 +154,7 @@ def build_simulation(scenario: Scenario, rngs: dict[str, np.random.Generator], *
     sim = scenario.sim
     terrain = make_terrain(scenario.terrain, rngs["terrain"], start=scenario.start)
     nominal = [params.servo(j) for _ in range(N_LEGS) for j in range(N_JOINTS)]
-    units = servo_units(nominal, *servo_scales(scenario, rngs["servo_spread"], len(nominal)))
+    units = servo_units(nominal, *servo_scales(scenario, rngs["servo_spread"], len(nominal)), sim.uncertainty)
     gains = PidGains(sim.servo.p_gain, sim.servo.i_gain, sim.servo.d_gain)
     servos = ServoBank(gains=gains, current_noise_a=sim.servo.current_noise_a, rng=rngs["servo"],
                        supply_voltage_v=params.supply_voltage_v, **units)
