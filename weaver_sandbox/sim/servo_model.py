@@ -12,7 +12,6 @@ choices and measurements: docs/decisions/servo.md.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,13 +19,10 @@ from weaver_sandbox.core.robot import ServoSpec
 from weaver_sandbox.core.servo_params import AMBIENT_C, ServoParameters, servo_parameters
 from weaver_sandbox.sim.servo_firmware import FirmwareSettings, Protection
 from weaver_sandbox.sim.servo_friction import FrictionBudget, PreslidingFriction
+from weaver_sandbox.sim.servo_pid import TICKS_PER_RAD, PidGains, PositionPid, clip
 from weaver_sandbox.sim.servo_thermal import MotorThermal
 from weaver_sandbox.sim.servo_validate import check_options, per_servo
 
-#: Encoder ticks per revolution (12 bit absolute encoder).
-TICKS_PER_REV = 4096
-#: Encoder ticks per radian.
-TICKS_PER_RAD = TICKS_PER_REV / (2.0 * np.pi)
 #: PWM value of 100 % duty (PWM Limit maximum; unit about 0.113 %).
 PWM_FULL_SCALE = 885.0
 #: Present Current unit, A.
@@ -37,20 +33,6 @@ FIRMWARE_PERIOD_S = 1e-3
 STANDBY_CURRENT_A = 0.1
 #: Period of the slow loop (heating, temperature and overload checks), s; numerical choice.
 SLOW_PERIOD_S = 0.01
-#: Largest gain value of the control table.
-GAIN_MAX = 16383
-
-
-@dataclass(frozen=True)
-class PidGains:
-    """Position PID gains in control-table units (Position P/I/D Gain, addresses 84/82/80).
-
-    Each is a scalar or an (N,) array. Firmware defaults: P = 850, I = 0, D = 0.
-    """
-
-    p: float | np.ndarray = 850.0
-    i: float | np.ndarray = 0.0
-    d: float | np.ndarray = 0.0
 
 
 def quantise_position_rad(q_rad: np.ndarray) -> np.ndarray:
@@ -105,10 +87,11 @@ class ServoBank:
         n = len(self.specs)
         check_options(n, current_noise_a, rng, supply_voltage_v, firmware_period_s, standby_current_a)
         self.n = n
+        self._shape = (n,)
         self.current_noise_a = float(current_noise_a)
         self.rng = rng
         self.supply_voltage_v = float(supply_voltage_v)
-        self.quantise_encoder = bool(quantise_encoder)
+        self.pid = PositionPid(n, firmware_period_s, quantise_encoder)
         self.standby_current_a = float(standby_current_a)
         self.firmware_period_s = float(firmware_period_s)
         self._set_physics(parameters, ambient_c)
@@ -138,14 +121,22 @@ class ServoBank:
         """State; the arrays behind the read-only views keep their identity between steps."""
         n = self.n
         self._goal_ticks = np.zeros(n)
-        self._integral = np.zeros(n)  # sum of error ticks over firmware cycles
         self._duty = np.zeros(n)
         self._current = np.zeros(n)
         self._tau = np.zeros(n)
         self._tau_motor = np.zeros(n)
+        self._tau_external = np.zeros(n)  # the torque the gearbox transmits, for the friction budget
         self._tau_view = _readonly(self._tau)
         self._t_s = 0.0
         self._pwm_cap = np.minimum(self.pwm_limit, self.max_duty * PWM_FULL_SCALE)
+        self._neg_pwm_cap = -self._pwm_cap
+        # clip(pwm, -cap, cap) as max/min: identical where no bound is zero, and faster than the clip ufunc
+        self._cap_nonzero = bool(np.all(self._pwm_cap > 0.0))
+        # scratch of the hot path (no allocation per physics step)
+        self._work, self._volts = np.zeros(n), np.zeros(n)
+        self._budget, self._friction = np.zeros(n), np.zeros(n)
+        self._saturated = np.zeros(n, dtype=bool)
+        self._supply_v = np.full(n, self.supply_voltage_v)
         self._clear_slow_loop()
         self._refresh_drive()
 
@@ -160,31 +151,18 @@ class ServoBank:
         self._resistance = self.resistance_ref_ohm * self.thermal.resistance_factor()
         self._duty_scale = on / PWM_FULL_SCALE
         self._on_per_ohm = on / self._resistance  # torque off: terminals open, no current
+        self._r_dt: tuple = (None,)  # (dt, R(T) dt) of the last step
 
     # ----------------------------------------------------------------- configuration
     def set_pid_gains(self, gains: PidGains) -> None:
         """Set Position P/I/D Gain (control-table units, 0..16383, scalar or (N,) each)."""
-        p, i, d = (per_servo(g, self.n, name) for g, name in ((gains.p, "p"), (gains.i, "i"), (gains.d, "d")))
-        for arr, name in ((p, "p"), (i, "i"), (d, "d")):
-            if np.any(arr < 0.0) or np.any(arr > GAIN_MAX):
-                raise ValueError(f"PID gain {name}: must lie in 0..{GAIN_MAX}")
-        self.gains = PidGains(p=p, i=i, d=d)
-        self._kp = p / 128.0  # PWM per tick
-        self._ki = i / 65536.0  # PWM per (tick * firmware cycle)
-        # PWM per (rad/s) of measured speed: K_D * ticks/rad * T_fw
-        self._kd_rad_s = d / 16.0 * TICKS_PER_RAD * self.firmware_period_s
-        self._use_i = bool(np.any(self._ki > 0.0))
-        self._use_d = bool(np.any(self._kd_rad_s > 0.0))
-        self._integral_max = np.zeros(self.n)  # integrator held at 0 where I = 0
-        has_i = self._ki > 0.0
-        self._integral_max[has_i] = self.pwm_limit[has_i] / self._ki[has_i]
-        np.clip(self._integral, -self._integral_max, self._integral_max, out=self._integral)
+        self.gains = self.pid.set_gains(gains, self.pwm_limit)
 
     def reset(self, q_rad: np.ndarray) -> None:
         """Fresh servos powered on at rest at ``q_rad``: goal = present position, motors at ambient
         temperature, no error, torque enabled, friction unloaded, clock at 0."""
         self.set_goal(q_rad)
-        self._integral.fill(0.0)
+        self.pid.integral.fill(0.0)
         for arr in (self._duty, self._current, self._tau, self._tau_motor):
             arr.fill(0.0)
         self.friction.reset()
@@ -210,21 +188,6 @@ class ServoBank:
         self._refresh_drive()
 
     # ----------------------------------------------------------------- hot path
-    def _pwm(self, q_rad: np.ndarray, qdot_rad_s: np.ndarray, dt_s: float) -> np.ndarray:
-        """PID output before the PWM limit, PWM units."""
-        ticks = q_rad * TICKS_PER_RAD
-        if self.quantise_encoder:
-            ticks = np.rint(ticks)
-        e = self._goal_ticks - ticks
-        pwm = self._kp * e
-        if self._use_i:
-            self._integral += e * (dt_s / self.firmware_period_s)
-            np.clip(self._integral, -self._integral_max, self._integral_max, out=self._integral)
-            pwm += self._ki * self._integral
-        if self._use_d:
-            pwm -= self._kd_rad_s * qdot_rad_s
-        return pwm
-
     def torque(self, q_rad: np.ndarray, qdot_rad_s: np.ndarray, dt_s: float) -> np.ndarray:
         """Output-shaft torque (N,), Nm, to apply during the next physics step of ``dt_s`` seconds.
 
@@ -233,18 +196,29 @@ class ServoBank:
         """
         q_rad = self._check(q_rad, "q_rad")
         qd = self._check(qdot_rad_s, "qdot_rad_s")
-        pwm = self._pwm(q_rad, qd, dt_s)
-        self._all_saturated &= np.abs(pwm) >= self._pwm_cap
-        np.clip(pwm, -self._pwm_cap, self._pwm_cap, out=self._duty)
-        self._duty *= self._duty_scale
-        volts = self._duty * self.supply_voltage_v - self.kt_nm_per_a * qd
-        np.multiply(volts, self._on_per_ohm, out=self._current)
-        np.multiply(self.kt_nm_per_a, self._current, out=self._tau_motor)
+        pwm = self.pid.pwm(self._goal_ticks, q_rad, qd, dt_s)
+        work, duty, current = self._work, self._duty, self._current
+        self._all_saturated &= np.greater_equal(np.abs(pwm, out=work), self._pwm_cap, out=self._saturated)
+        if self._cap_nonzero:
+            np.minimum(np.maximum(pwm, self._neg_pwm_cap, out=duty), self._pwm_cap, out=duty)
+        else:
+            clip(pwm, self._neg_pwm_cap, self._pwm_cap, out=duty)
+        duty *= self._duty_scale
+        volts = np.multiply(duty, self._supply_v, out=self._volts)
+        volts -= np.multiply(self.kt_nm_per_a, qd, out=work)
+        np.multiply(volts, self._on_per_ohm, out=current)
+        np.multiply(self.kt_nm_per_a, current, out=self._tau_motor)
         # the external torque the gearbox transmits: minus the torque applied in the last step
-        budget = self.friction_budget.budget_nm(self._tau_motor, -self._tau, qd)
-        friction = self.friction.torque_nm(qd, budget, dt_s) - self.friction_budget.viscous * qd
+        np.negative(self._tau, out=self._tau_external)
+        budget = self.friction_budget.budget_into(self._tau_motor, self._tau_external, qd, self._budget)
+        friction = self.friction.torque_nm(qd, budget, dt_s, out=self._friction)
+        friction -= np.multiply(self.friction_budget.viscous, qd, out=work)
         np.add(self._tau_motor, friction, out=self._tau)
-        self._loss_j += (self._current * self._current) * (self._resistance * dt_s)
+        loss = np.multiply(current, current, out=work)
+        if self._r_dt[0] != dt_s:
+            self._r_dt = (dt_s, self._resistance * dt_s)
+        loss *= self._r_dt[1]
+        self._loss_j += loss
         self._slow_t_s += dt_s
         if self._slow_t_s >= SLOW_PERIOD_S - 1e-12:
             self._slow_loop()
@@ -307,7 +281,7 @@ class ServoBank:
 
         Written into ``out`` if given (no allocation: the backend calls it every physics step and
         converts a whole control period at once with :meth:`supply_power_w`)."""
-        p = np.multiply(self._duty, self.supply_voltage_v, out=out)
+        p = np.multiply(self._duty, self._supply_v, out=out)
         return np.multiply(p, self._current, out=p)
 
     def supply_power_w(self, motor_power_w: np.ndarray) -> np.ndarray:
@@ -366,7 +340,7 @@ class ServoBank:
     @property
     def gains_d_pwm_per_rad_s(self) -> np.ndarray:
         """The D term's PWM per rad/s of measured speed (K_D * ticks/rad * T_fw)."""
-        return self._kd_rad_s
+        return self.pid.kd_rad_s
 
     @property
     def _torque_per_duty_nm(self) -> np.ndarray:
@@ -376,9 +350,11 @@ class ServoBank:
     @property
     def stiffness_nm_per_rad(self) -> np.ndarray:
         """Small-signal position-loop stiffness at rest, K_P * ticks/rad / 885 * k_t V / R, Nm/rad."""
-        return self._kp * TICKS_PER_RAD / PWM_FULL_SCALE * self._torque_per_duty_nm
+        return self.pid.kp * TICKS_PER_RAD / PWM_FULL_SCALE * self._torque_per_duty_nm
 
     def _check(self, x: np.ndarray, name: str) -> np.ndarray:
+        if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == self._shape:
+            return x  # the physics backend's own buffers: nothing to convert
         arr = np.asarray(x, dtype=float)
         if arr.shape != (self.n,):
             raise ValueError(f"{name}: expected shape ({self.n},), got {arr.shape}")

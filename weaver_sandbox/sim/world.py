@@ -181,9 +181,8 @@ class SimRobot:
         self._base_is_com = np.allclose(local[0], 0.0) and np.allclose(local[1], (0.0, 0.0, 0.0, 1.0))
         # bound API calls of the inner loop (BulletClient builds a partial on every attribute access)
         self._get_joint_states = c.getJointStates
-        self._set_motors = c.setJointMotorControlArray
         self._step_simulation = c.stepSimulation
-        # BulletClient builds a functools.partial on every attribute access: bind the per-tick calls once
+        self._joint_tuple, self._client_id = tuple(self.joint_indices), c._client  # no partial: faster
         self._get_base_pose = c.getBasePositionAndOrientation
         self._get_base_velocity = c.getBaseVelocity
         self._multiply_transforms = c.multiplyTransforms
@@ -290,12 +289,8 @@ class SimRobot:
     # ----------------------------------------------------------------- inner loop
     def _physics_step(self, motor_power_w: np.ndarray) -> None:
         """One physics step; the servos' motor power of the step is written into ``motor_power_w``."""
-        body, joints, q, qd = self.robot_id, self.joint_indices, self._q, self._qd
-        for k, state in enumerate(self._get_joint_states(body, joints)):
-            q[k] = state[0]
-            qd[k] = state[1]
-        # the servos' buffer goes straight to the engine; step() keeps the last one in self._tau
-        self._set_motors(body, joints, pybullet.TORQUE_CONTROL, forces=self.servos.torque(q, qd, self.physics_dt_s))
+        q, qd = self._read_states()
+        self._write_torques(self.servos.torque(q, qd, self.physics_dt_s))
         self._step_simulation()
         self.feet_contact.update()
         self.servos.motor_power_w(out=motor_power_w)
@@ -303,6 +298,19 @@ class SimRobot:
         self._t = self._n_physics * self.physics_dt_s
         if self._t * self.imu.rate_hz + 1e-9 >= self._imu_next_index:
             self._sample_imu()
+
+    def _read_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """The 30 joint positions (rad) and speeds (rad/s) from the engine, in this world's buffers."""
+        q, qd = self._q, self._qd
+        for k, state in enumerate(self._get_joint_states(self.robot_id, self._joint_tuple)):
+            q[k] = state[0]
+            qd[k] = state[1]
+        return q, qd
+
+    def _write_torques(self, tau_nm: np.ndarray) -> None:
+        """Apply the 30 joint torques (Nm) for the next physics step (a list: the same doubles, read faster)."""
+        pybullet.setJointMotorControlArray(self.robot_id, self._joint_tuple, pybullet.TORQUE_CONTROL,
+                                           forces=tau_nm.tolist(), physicsClientId=self._client_id)
 
     def _sample_imu(self) -> None:
         quat, omega = self._base_orientation_and_rate()
