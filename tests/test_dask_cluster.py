@@ -1,0 +1,98 @@
+"""A sweep on a Dask cluster started as a user starts one: ``dask scheduler`` and ``dask worker`` processes on
+this machine (free localhost ports, no dashboard), ``weaver sweep --scheduler tcp://...``; the per-run
+results equal those of local workers. The processes are ended on every exit path (their own process groups)."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from weaver_sandbox.cli import main
+from weaver_sandbox.studies import sweep as sw
+
+distributed = pytest.importorskip("dask.distributed")
+
+REPO = Path(__file__).resolve().parents[1]
+#: Two short runs: enough to put work on both workers, short enough for a loaded 2-core machine.
+TINY = {"base": "flat", "set": ["duration_s=0.5"], "grid": {"gait.step_height_m": [0.04, 0.05]}, "seeds": 1,
+        "root_seed": 5, "metrics": ["cot", "distance_m"]}
+START_TIMEOUT_S = 60.0
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _start(args: list[str], log: Path) -> subprocess.Popen:
+    """``python -m dask ARGS`` in a process group of its own, output to ``log``; the repository importable."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])))
+    with log.open("wb") as out:
+        return subprocess.Popen([sys.executable, "-m", "dask", *args], stdout=out, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL, env=env, start_new_session=True)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """SIGTERM to the process group, SIGKILL after 10 s; no process of the group is left."""
+    for sig, wait_s in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait_s)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """A scheduler and one worker process with two single-threaded workers; yields the scheduler address."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = []
+    try:
+        procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard",
+                             "--idle-timeout", "300"], tmp_path / "scheduler.log"))
+        procs.append(_start(["worker", address, "--nworkers", "2", "--nthreads", "1", "--no-dashboard",
+                             "--death-timeout", "60", "--local-directory", str(tmp_path / "dask-worker")],
+                            tmp_path / "worker.log"))
+        with distributed.Client(address, timeout=START_TIMEOUT_S) as client:
+            client.wait_for_workers(2, timeout=START_TIMEOUT_S)
+        yield address
+    finally:
+        for proc in reversed(procs):
+            _stop(proc)
+
+
+def _records(out: Path) -> dict:
+    return {p.stem: sw.comparable(json.loads(p.read_text())) for p in sorted((out / "runs").glob("*.json"))}
+
+
+@pytest.mark.slow
+def test_sweep_on_a_cluster_started_by_hand_equals_local_workers(tmp_path, cluster):
+    design = tmp_path / "tiny.yaml"
+    design.write_text(yaml.safe_dump(TINY))
+    t0 = time.monotonic()
+    res = CliRunner().invoke(main, ["sweep", str(design), "--out", str(tmp_path / "dask"), "--scheduler", cluster,
+                                    "--no-plots"])
+    assert res.exit_code == 0, res.output
+    assert "running on" in res.output and "2 run now" in res.output
+    local = sw.run_sweep(sw.load_sweep(design), tmp_path / "local", workers=1, plots=False)
+    assert local.complete and local.ran == 2
+    on_cluster, ref = _records(tmp_path / "dask"), _records(tmp_path / "local")
+    assert len(ref) == 2 and all(r["status"] == "completed" for r in ref.values())
+    assert on_cluster == ref
+    pids = {json.loads(p.read_text())["pid"] for p in (tmp_path / "dask" / "runs").glob("*.json")}
+    assert os.getpid() not in pids  # the runs ran in the cluster's worker processes
+    assert time.monotonic() - t0 < 600  # a bound, not a timing assertion: a hung cluster fails here
