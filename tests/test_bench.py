@@ -32,7 +32,7 @@ def test_bench_json_has_the_documented_keys_and_consistent_numbers():
     p = r["profiles"]["reference"]
     assert list(p) == list(bm.PROFILE_KEYS) and p["physics_steps_per_tick"] == 30 and p["overrides"] == []
     for part in ("bare", "full"):
-        assert all(_is_spread(p[part][k], 2) for k in ("ms_per_tick", "wall_ms_per_tick", "rtf"))
+        assert all(_is_spread(p[part][k], 2) for k in ("ms_per_tick", "wall_ms_per_tick", "rtf", "rtf_cpu"))
         assert p[part]["ms_per_tick"]["min"] > 0 and p[part]["rtf"]["min"] > 0
     assert _is_spread(p["overhead_ratio"], 2) and _is_spread(p["overhead_ratio_wall"], 2)
     assert p["replay_identical"] is True  # bare stepping did the same physics as the full run

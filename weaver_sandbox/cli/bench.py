@@ -65,9 +65,9 @@ def _print(r: dict) -> None:
         click.echo(f"profile {name} ({', '.join(p['overrides']) or 'no overrides'}): "
                    f"{p['physics_steps_per_tick']} physics steps per tick")
         click.echo(f"  bare stepping   {p['bare']['ms_per_tick']['median']:7.3f} ms/tick CPU   "
-                   f"real-time factor {_fmt(p['bare']['rtf'])}")
+                   f"real-time factor {_fmt(p['bare']['rtf'])} (CPU time: {_fmt(p['bare']['rtf_cpu'])})")
         click.echo(f"  full stack      {p['full']['ms_per_tick']['median']:7.3f} ms/tick CPU   "
-                   f"real-time factor {_fmt(p['full']['rtf'])}")
+                   f"real-time factor {_fmt(p['full']['rtf'])} (CPU time: {_fmt(p['full']['rtf_cpu'])})")
         verdict = "meets" if p["meets_goal"] else "MISSES"
         every = "in every round" if p["meets_goal_every_round"] else "not in every round"
         click.echo(f"  overhead ratio  {_fmt(p['overhead_ratio'], 3)} (CPU time); "

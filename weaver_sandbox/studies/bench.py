@@ -103,6 +103,7 @@ def _round_figures(f: dict, dt: float) -> dict[str, float]:
     full_wall = float(f["full_wall"].mean()) + f["tail_wall"] / n
     return {"bare_cpu": bare_cpu, "bare_wall": bare_wall, "full_cpu": full_cpu, "full_wall": full_wall,
             "bare_rtf": dt / bare_wall, "full_rtf": dt / full_wall, "ratio": full_cpu / bare_cpu,
+            "bare_rtf_cpu": dt / bare_cpu, "full_rtf_cpu": dt / full_cpu,
             "ratio_wall": full_wall / bare_wall, "tail_ms": f["tail_cpu"] * 1e3}
 
 
@@ -116,10 +117,10 @@ def _profile_result(overrides: list[str], scenario: Scenario, rounds: list[dict]
     return {
         "overrides": overrides, "status": status, "physics_steps_per_tick": scenario.sim.substeps,
         "bare": {"ms_per_tick": bare_ms, "wall_ms_per_tick": spread(np.array(col["bare_wall"]) * 1e3),
-                 "rtf": spread(col["bare_rtf"])},
+                 "rtf": spread(col["bare_rtf"]), "rtf_cpu": spread(col["bare_rtf_cpu"])},
         "full": {"ms_per_tick": spread(np.array(col["full_cpu"]) * 1e3),
                  "wall_ms_per_tick": spread(np.array(col["full_wall"]) * 1e3), "rtf": spread(col["full_rtf"]),
-                 "tail_ms": spread(col["tail_ms"])},
+                 "rtf_cpu": spread(col["full_rtf_cpu"]), "tail_ms": spread(col["tail_ms"])},
         "overhead_ratio": ratio, "overhead_ratio_wall": spread(col["ratio_wall"]),
         "meets_goal": ratio["median"] <= GOAL_RATIO, "meets_goal_every_round": ratio["max"] <= GOAL_RATIO,
         "parts_ms_per_tick": ms, "parts_ratio_to_bare": {k: v / bare_ms["median"] for k, v in ms.items()},
@@ -159,7 +160,7 @@ def bench(scenarios: Scenario | Mapping[str, Scenario], *, repeats: int = 5, par
         "scenario": ref.name,
         "controller": f"{ref.controller.leg}{' + inclination' if ref.controller.inclination else ''}",
         "terrain": ref.terrain.type, "sim_time_s": n * dt, "ticks": n, "control_dt_s": dt, "repeats": repeats,
-        "clock": "thread CPU time (ms_per_tick, overhead_ratio); wall time (rtf, overhead_ratio_wall)",
+        "clock": "thread CPU time (ms_per_tick, rtf_cpu, overhead_ratio); wall time (rtf, overhead_ratio_wall)",
         "statistic": "median over rounds; spread min/max and quartiles q1/q3", "goal_ratio": GOAL_RATIO,
         "profiles": {name: _profile_result(list((overrides or {}).get(name, [])), sc, rounds[name], parts[name],
                                            first[name]["ticks"], first[name]["result"].status)
