@@ -1,6 +1,7 @@
 """A sweep on a Dask cluster started as a user starts one: ``dask scheduler`` and ``dask worker`` processes on
 this machine (free localhost ports, no dashboard), ``weaver sweep --scheduler tcp://...``; the per-run
-results equal those of local workers. The processes are ended on every exit path (their own process groups)."""
+results equal those of local workers. The processes are ended on every exit path (each in a process group
+of its own, ended whole)."""
 
 import json
 import os
@@ -41,18 +42,24 @@ def _start(args: list[str], log: Path) -> subprocess.Popen:
                                 stdin=subprocess.DEVNULL, env=env, start_new_session=True)
 
 
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
 def _stop(proc: subprocess.Popen) -> None:
-    """SIGTERM to the process group, SIGKILL after 10 s; no process of the group is left."""
-    for sig, wait_s in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 5.0)):
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(timeout=wait_s)
-            return
-        except subprocess.TimeoutExpired:
-            continue
+    """SIGTERM to the process group (nanny, workers, their helpers), SIGKILL to what is left after 10 s."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        if not _group_alive(proc.pid):
+            break
+        os.killpg(proc.pid, sig)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and (proc.poll() is None or _group_alive(proc.pid)):
+            time.sleep(0.1)
+    proc.wait(timeout=10.0)
 
 
 @pytest.fixture
@@ -67,8 +74,12 @@ def cluster(tmp_path):
         procs.append(_start(["worker", address, "--nworkers", "2", "--nthreads", "1", "--no-dashboard",
                              "--death-timeout", "60", "--local-directory", str(tmp_path / "dask-worker")],
                             tmp_path / "worker.log"))
-        with distributed.Client(address, timeout=START_TIMEOUT_S) as client:
-            client.wait_for_workers(2, timeout=START_TIMEOUT_S)
+        try:
+            with distributed.Client(address, timeout=START_TIMEOUT_S) as client:
+                client.wait_for_workers(2, timeout=START_TIMEOUT_S)
+        except (OSError, TimeoutError) as exc:  # say why: the processes' own last lines
+            logs = "\n".join(f"{p.name}: {p.read_text()[-2000:]}" for p in sorted(tmp_path.glob("*.log")))
+            pytest.fail(f"the Dask cluster did not start: {exc}\n{logs}")
         yield address
     finally:
         for proc in reversed(procs):
