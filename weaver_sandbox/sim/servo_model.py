@@ -2,11 +2,13 @@
 
 Numpy only. One :class:`ServoBank` models N servos (Weaver: 30); the physics backend calls
 ``torque(q, qdot, dt)`` every physics step and applies the output-shaft torque it returns. Per
-servo: position PID in control-table units, PWM limit, DC motor with temperature-dependent winding
-resistance, load-dependent gearbox friction (:mod:`~weaver_sandbox.sim.servo_friction`), two-node
-thermal model (:mod:`~weaver_sandbox.sim.servo_thermal`) and the firmware's protections
+servo: position PID in control-table units (:mod:`~weaver_sandbox.sim.servo_pid`), PWM limit, DC
+motor with temperature-dependent winding resistance, load-dependent gearbox friction
+(:mod:`~weaver_sandbox.sim.servo_friction`), two-node thermal model
+(:mod:`~weaver_sandbox.sim.servo_thermal`) and the firmware's protections
 (:mod:`~weaver_sandbox.sim.servo_firmware`). Parameters: :mod:`~weaver_sandbox.core.servo_params`;
-choices and measurements: docs/decisions/servo.md.
+choices and measurements: docs/decisions/servo.md. The hot path works in preallocated buffers
+(docs/decisions/lean.md).
 """
 
 from __future__ import annotations
