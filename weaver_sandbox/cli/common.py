@@ -7,6 +7,7 @@ import contextlib
 import functools
 import os
 import signal
+from collections.abc import Iterator
 
 import click
 
@@ -60,6 +61,23 @@ OVERWRITE_HELP = ("Replace an earlier weaver result in --out (only one the sandb
 overwrite_option = click.option("--overwrite", is_flag=True, help=OVERWRITE_HELP)
 
 
+def note_kept(exc: BaseException, text: str) -> None:
+    """Say, in the one line an interrupted command ends with, what it kept (the innermost note wins)."""
+    if not getattr(exc, "kept", None):
+        exc.kept = text
+
+
+@contextlib.contextmanager
+def kept_on_interrupt(out) -> Iterator[None]:
+    """A Ctrl-C or SIGTERM in the block ends with "...: nothing written; --out OUT left as it was" (a
+    results folder appears complete or not at all)."""
+    try:
+        yield
+    except KeyboardInterrupt as exc:
+        note_kept(exc, f"nothing written; --out {out} left as it was")
+        raise
+
+
 def out_folder_option(*, dest: str = "out_dir", **kwargs):
     """``--out`` (passed to the command as ``dest``) and ``--overwrite`` of a command that writes one results
     folder; the folder is checked with :func:`checked_out_dir` before the command's body runs and the
@@ -68,7 +86,8 @@ def out_folder_option(*, dest: str = "out_dir", **kwargs):
         @functools.wraps(fn)
         def checked(*args, **params):
             params[dest] = checked_out_dir(params[dest], params.pop("overwrite"))
-            return fn(*args, **params)
+            with kept_on_interrupt(params[dest]):
+                return fn(*args, **params)
 
         return click.option("--out", dest, type=click.Path(), **kwargs)(overwrite_option(checked))
 
@@ -80,8 +99,10 @@ def interrupt_exit_status():
     """Run a command so that Ctrl-C ends it with :data:`EXIT_SIGINT` (130) and SIGTERM with
     :data:`EXIT_SIGTERM` (143), with one line on stderr and no traceback.
 
-    SIGTERM is raised in the command as :class:`Terminated` (a KeyboardInterrupt), once; a command that
-    catches the interrupt itself and exits 130 (a sweep keeps its finished runs) gets 143 if it was SIGTERM.
+    SIGTERM is raised in the command as :class:`Terminated` (a KeyboardInterrupt), once. The line says
+    what was kept when the command noted it on the interrupt (:func:`note_kept`), e.g.
+    ``interrupted (Ctrl-C): nothing written; --out results/x left as it was``. A command that exits 130
+    itself gets 143 if it was SIGTERM.
     """
     received: list[int] = []
 
@@ -97,8 +118,10 @@ def interrupt_exit_status():
         old = None
     try:
         yield
-    except KeyboardInterrupt:
-        click.echo("terminated (SIGTERM)" if received else "interrupted (Ctrl-C)", err=True)
+    except KeyboardInterrupt as exc:
+        kept = getattr(exc, "kept", None)
+        word = "terminated (SIGTERM)" if received else "interrupted (Ctrl-C)"
+        click.echo(f"{word}: {kept}" if kept else word, err=True)
         raise click.exceptions.Exit(EXIT_SIGTERM if received else EXIT_SIGINT) from None
     except SystemExit as exc:
         if exc.code == EXIT_SIGINT and received:

@@ -7,6 +7,7 @@ import click
 from weaver_sandbox.cli.common import (
     UserInputError,
     checked_out_dir,
+    kept_on_interrupt,
     load_scenario_or_exit,
     overwrite_option,
     print_metrics_table,
@@ -42,14 +43,15 @@ def run(scenario, controller, inclination, seed, duration_s, sets, out_dir, over
     sc = load_scenario_or_exit(scenario, run_overrides(controller, inclination, seed, duration_s, sets))
     out_dir = checked_out_dir(out_dir or f"results/run/{sc.name}", overwrite)
     recorder = _video_recorder(video) if video else None
-    with tick_progress(f"{sc.name}") as on_tick:
-        try:
-            result = run_scenario(sc, gui=gui, on_tick=on_tick, frame_hook=recorder)
-        except ValueError as exc:  # plug-in parameters are validated when the stack is built
-            raise UserInputError(f"{scenario}: {exc}") from None
-    if recorder is not None:
-        recorder.save()
-    save_run(result, out_dir, plots=not no_plots)
+    with kept_on_interrupt(out_dir):
+        with tick_progress(f"{sc.name}") as on_tick:
+            try:
+                result = run_scenario(sc, gui=gui, on_tick=on_tick, frame_hook=recorder)
+            except ValueError as exc:  # plug-in parameters are validated when the stack is built
+                raise UserInputError(f"{scenario}: {exc}") from None
+        if recorder is not None:
+            recorder.save()
+        save_run(result, out_dir, plots=not no_plots)
     print_metrics_table({f"{sc.name} [{result.status}]": result.metrics})
     click.echo(f"results in {out_dir}")
 

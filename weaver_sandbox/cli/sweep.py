@@ -6,7 +6,7 @@ import contextlib
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError, checked_sweep_dir, lazy_progress
+from weaver_sandbox.cli.common import UserInputError, checked_sweep_dir, lazy_progress, note_kept
 from weaver_sandbox.cli.compare import scheduler_option
 
 
@@ -60,9 +60,11 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
     if outcome.stale_files:
         click.echo(f"note: {outcome.stale_files} run file(s) in {out_dir}/runs belong to no run of this sweep "
                    "(an earlier version of the file); they are not aggregated")
-    if outcome.interrupted:
-        click.echo("interrupted: run the same command again to continue", err=True)
-        raise SystemExit(130)
+    if outcome.interrupted:  # one line from the exit-status wrapper: the signal, what was kept
+        stop = KeyboardInterrupt()
+        note_kept(stop, f"{outcome.skipped + outcome.ran} of {outcome.total} runs kept in {out_dir}/runs; "
+                        "run the same command again to continue")
+        raise stop
     if outcome.failed:
         for rid, err in outcome.failed[:5]:
             click.echo(f"failed {rid}: {err}", err=True)

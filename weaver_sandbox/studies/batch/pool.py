@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from weaver_sandbox.core.plugins import import_target
 from weaver_sandbox.studies.batch.spec import RunRecord, RunSpec, execute_run
+from weaver_sandbox.studies.batch.workers import WorkerContext, init_worker
 
 #: The plug-in registries whose run-time registrations every worker restores (add one per line).
 REGISTRIES = (
@@ -38,14 +39,6 @@ def restore_registrations(snapshots: Mapping[str, Mapping[str, str]]) -> None:
     """Register in this process every registration of :func:`registry_snapshots` (a worker's start)."""
     for target, snapshot in snapshots.items():
         import_target(target, what="plug-in registry").restore(snapshot)
-
-
-def _init_process_worker(snapshots: Mapping[str, Mapping[str, str]]) -> None:
-    """A local worker: ignore SIGINT (Ctrl-C reaches the parent, which stops the pool), restore plug-ins."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    restore_registrations(snapshots)
 
 
 class SerialExecutor(cf.Executor):
@@ -100,11 +93,10 @@ def make_pool(workers: int | None = None, scheduler: str | None = None, *,
     workers = workers or default_workers()
     if workers == 1:
         return Pool(SerialExecutor(), "1 process (serial)", 1, lambda: None, lambda: None)
-    import multiprocessing
-
-    # spawn: the parent may hold threads (progress bar) and imported state; workers start clean.
-    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                  initializer=_init_process_worker, initargs=(snapshots,))
+    # spawn: the parent may hold threads (progress bar) and imported state; workers start clean, deaf
+    # to Ctrl-C (the parent's to handle) and die with the parent (workers.py).
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=WorkerContext(),
+                                  initializer=init_worker, initargs=(os.getpid(), snapshots))
     return Pool(pool, f"{workers} local worker processes", max(4, 2 * workers),
                 functools.partial(stop_pool, pool), functools.partial(stop_pool, pool, interrupted=True))
 

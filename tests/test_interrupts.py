@@ -1,0 +1,206 @@
+"""Interrupts and kills of the batch commands, run as a user would (a real subprocess, real signals):
+workers stop first and die with their parent, nothing is left in the results' parent folder, the exit
+status says which signal it was (issue 15). Every wait polls a condition with a long timeout, so the
+tests hold on a loaded 2-core machine."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from weaver_sandbox.io import outdir
+
+pytestmark = pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc to watch processes")
+
+LONG_S = 300.0  # the longest any condition is waited for
+
+
+def wait_for(predicate, timeout_s=LONG_S, period_s=0.05):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(period_s)
+    return predicate()
+
+
+def children(pid: int) -> list[int]:
+    """Pids of the spawned worker processes of ``pid`` (not its resource tracker)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (entry / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == pid and b"spawn_main" in cmdline:
+            found.append(int(entry.name))
+    return sorted(found)
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
+
+
+def handles_sigint(pid: int) -> bool:
+    """True once ``pid`` catches SIGINT (a Python that raises KeyboardInterrupt) or ignores it."""
+    try:
+        status = dict(line.split(":", 1) for line in Path(f"/proc/{pid}/status").read_text().splitlines())
+    except (OSError, ValueError):
+        return False
+    bit = 1 << (signal.SIGINT - 1)
+    return bool((int(status["SigCgt"], 16) | int(status["SigIgn"], 16)) & bit)
+
+
+def simulating(pid: int) -> bool:
+    try:
+        return "pybullet" in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+class Command:
+    """``python -m weaver_sandbox ARGS`` in its own session, output to files (an orphaned worker holding a
+    pipe cannot hang the test); every worker seen is killed at the end if it still lives."""
+
+    def __init__(self, tmp_path: Path, *args: str):
+        self.err_path = tmp_path / "stderr.txt"
+        env = os.environ | {"PYTHONPATH": os.pathsep.join(sys.path)}
+        with open(tmp_path / "stdout.txt", "w") as out, open(self.err_path, "w") as err:
+            self.proc = subprocess.Popen([sys.executable, "-m", "weaver_sandbox", *args], stdout=out, stderr=err,
+                                         env=env, start_new_session=True)
+        self.seen: set[int] = set()
+
+    def workers(self) -> list[int]:
+        pids = children(self.proc.pid)
+        self.seen.update(pids)
+        return pids
+
+    def busy_workers(self, n: int) -> list[int]:
+        """The worker pids once ``n`` of them simulate (PyBullet loaded)."""
+        pids = wait_for(lambda: [p for p in self.workers() if simulating(p)][:n] if len(self.workers()) >= n
+                        and sum(map(simulating, self.workers())) >= n else None)
+        assert pids, f"no {n} simulating workers: {self.stderr()}"
+        return self.workers()
+
+    def finish(self, timeout_s=LONG_S) -> int:
+        return self.proc.wait(timeout=timeout_s)
+
+    def stderr(self) -> str:
+        return self.err_path.read_text()
+
+    def cleanup(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        for pid in self.seen:
+            if alive(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
+@pytest.fixture
+def command(tmp_path):
+    made = []
+
+    def start(*args):
+        made.append(Command(tmp_path, *args))
+        return made[-1]
+
+    yield start
+    for c in made:
+        c.cleanup()
+
+
+def compare_args(out: Path, duration_s: float = 60.0) -> list[str]:
+    return ["compare", "flat", "--controllers", "position", "--runs", "2", "--workers", "2", "--no-plots",
+            "--duration", str(duration_s), "--out", str(out)]
+
+
+def sweep_args(tmp_path: Path, out: Path, duration_s: float = 60.0) -> list[str]:
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"name": "tiny", "base": "flat", "set": [f"duration_s={duration_s}"],
+                                    "grid": {"command.forward_mps": [0.02, 0.04, 0.06, 0.08]}}))
+    return ["sweep", str(path), "--workers", "2", "--no-plots", "--out", str(out)]
+
+
+def results_parent(tmp_path: Path) -> Path:
+    parent = tmp_path / "results"
+    parent.mkdir()
+    return parent
+
+
+@pytest.mark.parametrize("kind", ["compare", "sweep"])
+def test_sigkill_of_the_parent_ends_its_workers_and_its_debris_is_cleaned(tmp_path, command, kind):
+    """Before: both workers of a SIGKILLed compare or sweep lived on for good (blocked on their queue)."""
+    parent = results_parent(tmp_path)
+    out = parent / "X"
+    cmd = command(*(compare_args(out) if kind == "compare" else sweep_args(tmp_path, out)))
+    workers = cmd.busy_workers(2)
+    cmd.proc.send_signal(signal.SIGKILL)
+    assert cmd.finish() == -signal.SIGKILL
+    assert wait_for(lambda: not any(alive(p) for p in workers), timeout_s=60), "workers outlived their parent"
+    notes = outdir.clean_stale_partials(parent)
+    if kind == "compare":
+        assert len(notes) == 1 and notes[0].startswith("removed"), notes
+        assert os.listdir(parent) == []
+    else:
+        assert notes == [] and os.listdir(parent) == ["X"]
+
+
+@pytest.mark.parametrize("kind", ["compare", "sweep"])
+def test_ctrl_c_while_workers_start_is_one_line_and_exit_130(tmp_path, command, kind):
+    """Before: a Ctrl-C (to the whole process group, as a terminal sends it) while a worker was still
+    importing printed that worker's 'Fatal Python error' and a traceback."""
+    parent = results_parent(tmp_path)
+    out = parent / "X"
+    cmd = command(*(compare_args(out) if kind == "compare" else sweep_args(tmp_path, out)))
+    assert wait_for(cmd.workers, period_s=0.01), cmd.stderr()
+    assert wait_for(lambda: any(map(handles_sigint, cmd.workers())), period_s=0.002)
+    time.sleep(0.15)  # inside the window (measured 0.1-0.3 s) where a worker's Python runs, its initializer not yet
+    os.killpg(cmd.proc.pid, signal.SIGINT)
+    assert cmd.finish() == 130, cmd.stderr()
+    err = cmd.stderr()
+    assert "Traceback" not in err and "Fatal" not in err, err
+    assert [line for line in err.splitlines() if line.startswith("interrupted")] == [err.splitlines()[-1]], err
+    assert not any(alive(p) for p in cmd.seen)
+    assert os.listdir(parent) == ([] if kind == "compare" else ["X"])
+
+
+@pytest.mark.parametrize("sig,status,word", [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")])
+def test_signal_to_a_busy_compare_stops_workers_then_cleans(tmp_path, command, sig, status, word):
+    parent = results_parent(tmp_path)
+    cmd = command(*compare_args(parent / "X"))
+    workers = cmd.busy_workers(2)
+    cmd.proc.send_signal(sig)  # the parent only, as `kill` sends it
+    assert cmd.finish() == status, cmd.stderr()
+    assert not any(alive(p) for p in workers)  # stopped before the parent ended
+    last = cmd.stderr().strip().splitlines()[-1]
+    assert last.startswith(word) and "nothing written" in last and "Traceback" not in cmd.stderr(), cmd.stderr()
+    time.sleep(1.0)  # a worker still writing would recreate the staging folder now
+    assert os.listdir(parent) == []
+
+
+def test_sigterm_to_a_sweep_says_what_it_kept(tmp_path, command):
+    parent = results_parent(tmp_path)
+    out = parent / "X"
+    cmd = command(*sweep_args(tmp_path, out, duration_s=1.0))
+    assert wait_for(lambda: list((out / "runs").glob("*.json"))), cmd.stderr()
+    cmd.proc.send_signal(signal.SIGTERM)
+    assert cmd.finish() == 143, cmd.stderr()
+    kept = len(list((out / "runs").glob("*.json")))
+    last = cmd.stderr().strip().splitlines()[-1]
+    assert last.startswith("terminated (SIGTERM)") and f"{kept} of 4 runs kept" in last, cmd.stderr()
+    assert not any(alive(p) for p in cmd.seen)
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
