@@ -51,7 +51,8 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
     click.echo(f"running on {pool.description}")
     with _progress(design.name) as on_progress:
         try:
-            outcome = sw.run_sweep(design, out_dir, pool=pool, progress=on_progress, plots=not no_plots)
+            outcome = sw.run_sweep(design, out_dir, pool=pool, progress=on_progress, plots=not no_plots,
+                                   report=lambda line: click.echo(f"note: {line}", err=True))
         finally:
             with contextlib.suppress(KeyboardInterrupt):
                 pool.close()

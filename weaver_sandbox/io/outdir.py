@@ -14,13 +14,14 @@ A sweep folder is resumable and is never replaced: it is recognised by its ``des
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
 import shutil
 import socket
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 #: Marker file of a completed result folder (JSON: format, version, kind, files).
@@ -170,13 +171,15 @@ def check_out_dir(path: str | os.PathLike, *, overwrite: bool = False, report: R
 
 
 def check_sweep_dir(path: str | os.PathLike, sweep_name: str, *, report: Report | None = None) -> Path:
-    """Like :func:`check_out_dir` for a resumable sweep folder: empty, new, or holding this sweep's ``design.json``."""
+    """Like :func:`check_out_dir` for a resumable sweep folder: empty, new, or holding this sweep's
+    ``design.json``, and not being written by another live weaver (:func:`claimed_folder`)."""
     out = _expand(path)
-    problem = _place_problem(out)
-    if problem is None and out.is_dir() and file_sizes(out):
+    problem = _place_problem(out) or _claim_problem(out)
+    found = sorted(set(file_sizes(out)) - {OWNER}) if problem is None and out.is_dir() else []
+    if found:
         design = read_json_object(out / "design.json")
         if design is None or not isinstance(design.get("sweep"), str):
-            problem = (f"holds {sorted(file_sizes(out))[0]} and is not a weaver sweep folder (no design.json); "
+            problem = (f"holds {found[0]} and is not a weaver sweep folder (no design.json); "
                        "choose a new or empty folder")
         elif design["sweep"] != sweep_name:
             problem = f"holds the sweep {design['sweep']!r}, not {sweep_name!r}; choose another folder"
@@ -270,3 +273,69 @@ def clean_stale_partials(parent: str | os.PathLike, report: Report | None = None
             if report is not None:
                 report(note)
     return notes
+
+
+# ------------------------------------------------------------------------------ resumable folders
+
+#: A temporary file of an atomic write (``.<name>.<random>.tmp``, see ``io.results.atomic_write_bytes``).
+_TMP_RE = re.compile(r"^\..+\.tmp$")
+
+
+def _claim_problem(folder: Path) -> str | None:
+    """Why this process may not write into the resumable ``folder`` (another live weaver does), or None."""
+    owner = read_json_object(folder / OWNER)
+    if owner is None or owner.get("pid") == os.getpid():
+        return None
+    gone = owner_gone(owner)
+    if gone is False:
+        return f"is being written by weaver pid {owner['pid']}; wait for it to end or stop it"
+    if gone is None:
+        return (f"is claimed by pid {owner.get('pid')} on host {owner.get('host')}; if no weaver writes there, "
+                f"remove {folder / OWNER}")
+    return None
+
+
+def _leftover_tmp_files(folder: Path) -> list[Path]:
+    found = []
+    for sub in (folder, folder / "runs"):
+        with contextlib.suppress(OSError), os.scandir(sub) as entries:
+            found += [Path(e.path) for e in entries if _TMP_RE.match(e.name) and e.is_file(follow_symlinks=False)]
+    return sorted(found)
+
+
+def _clean_leftovers(folder: Path, previous: dict | None) -> str | None:
+    """Remove the temporary files in ``folder`` if ``previous`` (the owner record found) shows whose they were."""
+    leftovers = _leftover_tmp_files(folder)
+    if not leftovers:
+        return None
+    if previous is None:
+        return (f"kept {len(leftovers)} temporary file(s) such as {leftovers[0]} (no owner record: remove them "
+                "if no weaver writes there)")
+    for p in leftovers:  # its holder has ended (a live one is refused before)
+        with contextlib.suppress(FileNotFoundError):
+            p.unlink()
+    return f"removed {len(leftovers)} half-written file(s) in {folder} left by weaver pid {previous.get('pid')}"
+
+
+@contextlib.contextmanager
+def claimed_folder(folder: str | os.PathLike, report: Report | None = None) -> Iterator[Path]:
+    """Hold the resumable ``folder`` (a sweep's) for this process: refused (:class:`OutDirError`) while
+    another live weaver holds it; the temporary files of atomic writes a killed holder left in it (and
+    in its ``runs/``) are removed, or reported when no owner record shows the holder ended. The owner
+    record (:data:`OWNER`) is removed when the block ends, however it ends."""
+    folder = Path(folder)
+    problem = _claim_problem(folder)
+    if problem:
+        raise OutDirError(f"--out {folder}: {problem}")
+    note = _clean_leftovers(folder, read_json_object(folder / OWNER))
+    if note and report is not None:
+        report(note)
+    folder.mkdir(parents=True, exist_ok=True)
+    record = owner_record()
+    (folder / OWNER).write_text(json.dumps(record), encoding="utf-8")
+    try:
+        yield folder
+    finally:
+        if read_json_object(folder / OWNER) == record:
+            with contextlib.suppress(FileNotFoundError):
+                (folder / OWNER).unlink()

@@ -6,15 +6,23 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from weaver_sandbox.io.outdir import Report, claimed_folder
 from weaver_sandbox.io.results import atomic_write_json
 from weaver_sandbox.studies.batch import Pool, completed, make_pool
 from weaver_sandbox.studies.sweep.aggregate import aggregate
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun
 from weaver_sandbox.studies.sweep.model import one_line
-from weaver_sandbox.studies.sweep.records import count_stale, load_records, run_file, run_record, write_design
+from weaver_sandbox.studies.sweep.records import (
+    broken_files,
+    count_stale,
+    load_records,
+    run_file,
+    run_record,
+    write_design,
+)
 
 Progress = Callable[[int, int, int], None]
 
@@ -29,6 +37,8 @@ class SweepOutcome:
     failed: list[tuple[str, str]]  #: (run_id, error) of runs whose execution raised (no file written)
     interrupted: bool = False
     stale_files: int = 0  #: run files in DIR/runs that belong to no run of this design
+    broken: list[Path] = field(default_factory=list)  #: run files found truncated or corrupt (run again)
+    done: set[str] = field(default_factory=set, repr=False)  #: run ids finished before this call
 
     @property
     def complete(self) -> bool:
@@ -37,33 +47,48 @@ class SweepOutcome:
 
 def run_sweep(sweep: Sweep, out_dir: str | os.PathLike, *, workers: int | None = None,
               scheduler: str | None = None, pool: Pool | None = None, progress: Progress | None = None,
-              stop_after: int | None = None, aggregate_results: bool = True, plots: bool = True) -> SweepOutcome:
+              stop_after: int | None = None, aggregate_results: bool = True, plots: bool = True,
+              report: Report | None = None) -> SweepOutcome:
     """Run every run of ``sweep`` that has no result file in ``out_dir/runs`` yet, then aggregate.
 
     ``pool``: use this one (not closed here) instead of ``batch.make_pool(workers, scheduler)``.
     ``progress(done, total, skipped)`` after every finished run. ``stop_after``: submit at most that
     many runs (tests of resumption). KeyboardInterrupt is caught: the outcome says ``interrupted``.
+    The folder is held for this process while it runs (:func:`outdir.claimed_folder`: refused while
+    another live weaver writes there; what a killed one left half-written is removed); ``report(line)``
+    gets one line for that and one for run files found truncated or corrupt (they run again).
     """
     out = Path(out_dir)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    write_design(sweep, out)
-    done = load_records(sweep, out)  # a truncated or corrupt run file is not done: it runs again
-    todo = [r for r in _unique(sweep.runs) if r.run_id not in done]
+    with claimed_folder(out, report):
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+        write_design(sweep, out)
+        outcome = _plan(sweep, out, report)
+        if progress is not None:
+            progress(outcome.skipped, outcome.total, outcome.skipped)
+        todo = [r for r in _unique(sweep.runs) if r.run_id not in outcome.done]
+        if todo:
+            own = pool is None
+            pool = make_pool(workers, scheduler) if own else pool
+            try:
+                _run_todo(sweep, out, todo, outcome, pool, progress, stop_after)
+            finally:
+                if own:
+                    pool.close()
+        outcome.stale_files = count_stale(sweep, out)
+        if aggregate_results:
+            aggregate(sweep, out, plots=plots)
+    return outcome
+
+
+def _plan(sweep: Sweep, out: Path, report: Report | None) -> SweepOutcome:
+    """What is done already: every valid run file (a truncated or corrupt one is not done: it runs again)."""
+    done = load_records(sweep, out)
     total = len({r.run_id for r in sweep.runs})
-    outcome = SweepOutcome(total=total, skipped=total - len(todo), ran=0, failed=[])
-    if progress is not None:
-        progress(outcome.skipped, total, outcome.skipped)
-    if todo:
-        own = pool is None
-        pool = make_pool(workers, scheduler) if own else pool
-        try:
-            _run_todo(sweep, out, todo, outcome, pool, progress, stop_after)
-        finally:
-            if own:
-                pool.close()
-    outcome.stale_files = count_stale(sweep, out)
-    if aggregate_results:
-        aggregate(sweep, out, plots=plots)
+    outcome = SweepOutcome(total=total, skipped=len(done), ran=0, failed=[], broken=broken_files(sweep, out, done),
+                           done=set(done))
+    if outcome.broken and report is not None:
+        report(f"{len(outcome.broken)} run file(s) truncated or corrupt, run again: "
+               f"{', '.join(p.name for p in outcome.broken[:3])}{' ...' if len(outcome.broken) > 3 else ''}")
     return outcome
 
 

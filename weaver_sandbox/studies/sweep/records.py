@@ -52,11 +52,24 @@ def comparable(record: Mapping) -> dict:
     return {k: v for k, v in record.items() if k not in VOLATILE_KEYS}
 
 
+def valid_record(record: Mapping | None, rid: str) -> bool:
+    """True if ``record`` (a parsed run file) is a finished run ``rid``: every :data:`RECORD_KEYS`, the
+    right run id, a text status and a metrics mapping (anything else is run again, never aggregated)."""
+    return (record is not None and record.get("run_id") == rid and isinstance(record.get("status"), str)
+            and isinstance(record.get("metrics"), Mapping))
+
+
 def load_records(sweep: Sweep, out: str | os.PathLike) -> dict[str, dict]:
     """run_id -> record of every finished run of the design (files of other designs are ignored)."""
     records = {}
     for r in sweep.runs:
         record = read_json_record(run_file(Path(out), r.run_id), require=RECORD_KEYS)
-        if record is not None and record.get("run_id") == r.run_id:
+        if valid_record(record, r.run_id):
             records[r.run_id] = record
     return records
+
+
+def broken_files(sweep: Sweep, out: str | os.PathLike, done: Mapping[str, dict]) -> list[Path]:
+    """Run files of the design that exist but are not a finished run (truncated, corrupt, incomplete)."""
+    ids = sorted({r.run_id for r in sweep.runs} - set(done))
+    return [p for p in (run_file(Path(out), rid) for rid in ids) if os.path.lexists(p)]
