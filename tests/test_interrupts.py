@@ -271,7 +271,7 @@ def test_a_sweep_folder_held_by_a_live_weaver_is_refused(tmp_path):
     out.mkdir()
     holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
-        owner = outdir.owner_record() | {"pid": holder.pid, "start_ticks": outdir._start_ticks(holder.pid)}
+        owner = outdir.owner_record() | {"pid": holder.pid, "start_ticks": outdir.start_ticks(holder.pid)}
         (out / outdir.OWNER).write_text(json_dump(owner))
         path = tmp_path / "small.yaml"
         path.write_text(yaml.safe_dump(SMALL))
@@ -287,3 +287,62 @@ def json_dump(data) -> str:
     import json
 
     return json.dumps(data)
+
+
+# ------------------------------------------------------------------------------ a replace cut short by SIGKILL
+
+
+def dead_owner(folder: Path) -> None:
+    (folder / outdir.OWNER).write_text(json_dump(outdir.owner_record() | {"pid": ended_pid()}))
+
+
+def earlier_result(folder: Path) -> None:
+    folder.mkdir(parents=True)
+    (folder / "metrics.json").write_text("{}")
+    (folder / outdir.MARKER).write_text(json_dump(outdir.marker_record(folder)))
+
+
+def test_killed_between_the_two_renames_puts_the_earlier_result_back(tmp_path):
+    """Before: the earlier result sat in .X.old-* (no X at all) and was only ever reported."""
+    old = tmp_path / ".X.old-abc123"
+    old.mkdir()
+    dead_owner(old)
+    earlier_result(old / "X")
+    notes = outdir.clean_stale_partials(tmp_path)
+    assert len(notes) == 1 and notes[0].startswith(f"restored {tmp_path / 'X'}"), notes
+    assert os.listdir(tmp_path) == ["X"] and (tmp_path / "X" / "metrics.json").exists()
+
+
+def test_killed_after_the_replace_removes_the_set_aside_earlier_result(tmp_path):
+    old = tmp_path / ".X.old-abc123"
+    old.mkdir()
+    dead_owner(old)
+    earlier_result(old / "X")
+    earlier_result(tmp_path / "X")  # the new result is in place
+    notes = outdir.clean_stale_partials(tmp_path)
+    assert len(notes) == 1 and notes[0].startswith("removed"), notes
+    assert os.listdir(tmp_path) == ["X"]
+
+
+@pytest.mark.parametrize("kind", ["partial", "old"])
+def test_an_empty_folder_left_before_its_owner_record_is_removed(tmp_path, kind):
+    (tmp_path / f".X.{kind}-abc123").mkdir()
+    notes = outdir.clean_stale_partials(tmp_path)
+    assert len(notes) == 1 and notes[0].startswith("removed") and os.listdir(tmp_path) == []
+
+
+def test_a_complete_result_whose_rename_was_cut_short_is_kept_and_named(tmp_path):
+    stage = tmp_path / ".X.partial-abc123"
+    earlier_result(stage)
+    notes = outdir.clean_stale_partials(tmp_path)
+    assert len(notes) == 1 and notes[0].startswith("kept") and "complete result" in notes[0] and stage.exists()
+
+
+def test_replacing_an_earlier_result_leaves_only_the_new_one(tmp_path):
+    from weaver_sandbox.io.results import staged_directory
+
+    earlier_result(tmp_path / "X")
+    with staged_directory(tmp_path / "X") as stage:
+        (stage / "new.txt").write_text("new")
+    assert os.listdir(tmp_path) == ["X"] and (tmp_path / "X" / "new.txt").exists()
+    assert not (tmp_path / "X" / "metrics.json").exists()

@@ -145,13 +145,4 @@ def staged_directory(out_dir: str | os.PathLike, *, kind: str = "result") -> Ite
         shutil.rmtree(stage, ignore_errors=True)
         raise
     (stage / outdir.OWNER).unlink()  # from here on the folder is never removed automatically
-    problem = outdir.replace_problem(out)
-    if problem:
-        raise outdir.OutDirError(f"{out} {problem}; the new results are kept in {stage}")
-    old = None
-    if os.path.lexists(out):
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-        os.replace(out, old)
-    os.replace(stage, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    outdir.move_into_place(stage, out)  # an earlier result is set aside in an owned folder, removed after
