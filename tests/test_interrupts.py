@@ -346,3 +346,21 @@ def test_replacing_an_earlier_result_leaves_only_the_new_one(tmp_path):
         (stage / "new.txt").write_text("new")
     assert os.listdir(tmp_path) == ["X"] and (tmp_path / "X" / "new.txt").exists()
     assert not (tmp_path / "X" / "metrics.json").exists()
+
+
+# ------------------------------------------------------------------------------ Ctrl-C before the command runs
+
+
+def test_ctrl_c_while_the_command_line_loads_exits_130_not_clicks_1(monkeypatch):
+    """Before: a Ctrl-C while the command line was parsed (or before the exit-status wrapper was entered)
+    ended in click's 'Aborted!' and exit 1 (measured: a SIGINT 0.3 s after start)."""
+    from click.testing import CliRunner
+
+    from weaver_sandbox import cli
+
+    def parsing(self, ctx, args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli.LazyGroup, "parse_args", parsing)
+    res = CliRunner().invoke(cli.main, ["run", "flat"])
+    assert res.exit_code == 130 and "Aborted" not in res.output and res.output.strip() == "interrupted (Ctrl-C)"

@@ -65,13 +65,21 @@ class LazyGroup(click.Group):
     def invoke(self, ctx: click.Context):
         """Run the command: Ctrl-C exits 130, SIGTERM 143; a results folder refused at the end is exit 2."""
         from weaver_sandbox.cli.common import UserInputError, interrupt_exit_status
-        from weaver_sandbox.io.outdir import OutDirError
 
-        with interrupt_exit_status():
+        with interrupt_exit_status():  # first, so a Ctrl-C while the command loads is handled too
+            from weaver_sandbox.io.outdir import OutDirError
+
             try:
                 return super().invoke(ctx)
             except OutDirError as exc:
                 raise UserInputError(str(exc)) from None
+
+    def make_context(self, *args, **kwargs) -> click.Context:
+        """Parse the command line; a Ctrl-C meanwhile exits 130 like one in the command (not click's exit 1)."""
+        from weaver_sandbox.cli.common import interrupt_exit_status
+
+        with interrupt_exit_status():
+            return super().make_context(*args, **kwargs)
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         """The command list from :data:`SHORT_HELP`, without importing every command module."""
