@@ -364,3 +364,14 @@ def test_ctrl_c_while_the_command_line_loads_exits_130_not_clicks_1(monkeypatch)
     monkeypatch.setattr(cli.LazyGroup, "parse_args", parsing)
     res = CliRunner().invoke(cli.main, ["run", "flat"])
     assert res.exit_code == 130 and "Aborted" not in res.output and res.output.strip() == "interrupted (Ctrl-C)"
+
+
+def test_a_run_whose_batch_folder_was_removed_does_not_recreate_it(tmp_path):
+    """A worker the parent cannot stop (a Dask cluster's) must not write after the clean-up."""
+    from weaver_sandbox.studies import batch
+
+    gone = tmp_path / ".X.partial-abc123"
+    spec = batch.RunSpec("flat", ("duration_s=0.1",), out_dir="runs/a").placed(gone)
+    with pytest.raises(batch.BatchGone, match="interrupted"):
+        batch.execute_run(spec)
+    assert os.listdir(tmp_path) == []

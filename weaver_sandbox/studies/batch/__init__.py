@@ -35,6 +35,7 @@ from weaver_sandbox.studies.batch.run_folder import (
 from weaver_sandbox.studies.batch.seeds import derive_seeds, run_seed
 from weaver_sandbox.studies.batch.spec import (
     KEPT_SERIES,
+    BatchGone,
     ExperimentInputError,
     RunRecord,
     RunSpec,
@@ -65,7 +66,8 @@ from weaver_sandbox.studies.batch.tables import (
 )
 
 __all__ = [
-    "HEADLINE_METRICS", "KEPT_SERIES", "REGISTRIES", "SUMMARY_METRICS", "DaskExtraMissing", "ExperimentInputError",
+    "HEADLINE_METRICS", "KEPT_SERIES", "REGISTRIES", "SUMMARY_METRICS", "BatchGone", "DaskExtraMissing",
+    "ExperimentInputError",
     "Pool", "PoolError", "RunRecord", "RunSpec", "SerialExecutor", "aggregate", "check_controller", "check_specs",
     "completed", "controller_label", "csv_cell", "csv_text", "default_workers", "derive_seeds", "execute_run",
     "fmt_num", "fmt_stats", "fmt_statuses", "group_records", "make_pool", "markdown_table", "metric_stats",

@@ -27,6 +27,16 @@ class ExperimentInputError(ValueError):
     """Bad batch input (controller set, scenario, override, angle): one clear line."""
 
 
+class BatchGone(RuntimeError):
+    """The folder a run was to be saved under no longer exists: its batch was interrupted and cleaned up
+    (a worker the parent could not stop, e.g. on a Dask cluster, must not recreate it)."""
+
+
+def _check_root(spec: RunSpec) -> None:
+    if spec.save_path is not None and spec.root is not None and not Path(spec.root).is_dir():
+        raise BatchGone(f"{spec.root} is gone (its batch was interrupted): run {spec.out_dir} not saved")
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One run, picklable: a scenario (built-in name or file) with overrides and where to save it.
@@ -100,14 +110,17 @@ class RunRecord:
 
 def execute_run(spec: RunSpec) -> RunRecord:
     """Load, simulate, save (if ``spec.out_dir``) and summarise one run. Top level, so a process pool
-    can pickle it; raises :class:`scenario.ScenarioError` on a bad scenario."""
+    can pickle it; raises :class:`scenario.ScenarioError` on a bad scenario and :class:`BatchGone`
+    (before simulating and before saving) when ``spec.root`` was removed."""
     from weaver_sandbox.config.scenario import load_scenario
     from weaver_sandbox.core import metrics as mt
     from weaver_sandbox.studies.runner import run_scenario
 
+    _check_root(spec)
     sc = spec.resolved if spec.resolved is not None else load_scenario(spec.scenario, list(spec.overrides))
     result = run_scenario(sc)
     if spec.save_path is not None:
+        _check_root(spec)  # (a batch removed while the run's own staging folder is written is not caught)
         save_run(result, spec.save_path, plots=spec.plots)
     seg = {}
     if result.segments and len(result.series["t_s"]) >= 2:
