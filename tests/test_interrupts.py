@@ -375,3 +375,26 @@ def test_a_run_whose_batch_folder_was_removed_does_not_recreate_it(tmp_path):
     with pytest.raises(batch.BatchGone, match="interrupted"):
         batch.execute_run(spec)
     assert os.listdir(tmp_path) == []
+
+
+def test_the_watchdog_alone_ends_a_worker_whose_parent_was_killed(tmp_path):
+    """The fallback where the kernel's parent-death signal is not there (not Linux, another thread spawned)."""
+    worker = ("import sys, threading, time\n"
+              "from weaver_sandbox.studies.batch.workers import _watch_parent\n"
+              "threading.Thread(target=_watch_parent, args=(int(sys.argv[1]),), daemon=True).start()\n"
+              "time.sleep(120)\n")
+    parent = (f"import os, subprocess, sys, time\n"
+              f"p = subprocess.Popen([sys.executable, '-c', {worker!r}, str(os.getpid())])\n"
+              f"print(p.pid, flush=True)\n"
+              f"time.sleep(120)\n")
+    env = os.environ | {"PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.Popen([sys.executable, "-c", parent], stdout=subprocess.PIPE, text=True, env=env)
+    pid = int(proc.stdout.readline())
+    try:
+        assert wait_for(lambda: alive(pid), timeout_s=30)
+        proc.kill()
+        proc.wait()
+        assert wait_for(lambda: not alive(pid), timeout_s=60), "the orphaned worker lived on"
+    finally:
+        if alive(pid):
+            os.kill(pid, signal.SIGKILL)
