@@ -61,15 +61,21 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
     if outcome.stale_files:
         click.echo(f"note: {outcome.stale_files} run file(s) in {out_dir}/runs belong to no run of this sweep "
                    "(an earlier version of the file); they are not aggregated")
-    if outcome.interrupted:  # one line from the exit-status wrapper: the signal, what was kept
-        stop = KeyboardInterrupt()
-        note_kept(stop, f"{outcome.skipped + outcome.ran} of {outcome.total} runs kept in {out_dir}/runs; "
-                        "run the same command again to continue")
-        raise stop
+    if outcome.interrupted:
+        raise _interrupted(outcome, out_dir)
     if outcome.failed:
         for rid, err in outcome.failed[:5]:
             click.echo(f"failed {rid}: {err}", err=True)
         raise SystemExit(1)
+
+
+def _interrupted(outcome, out_dir) -> KeyboardInterrupt:
+    """The interrupt again, after aggregating, so the exit-status wrapper prints one line: the signal and
+    what was kept."""
+    stop = KeyboardInterrupt()
+    note_kept(stop, f"{outcome.skipped + outcome.ran} of {outcome.total} runs kept in {out_dir}/runs; "
+                    "run the same command again to continue")
+    return stop
 
 
 def _progress(label: str):
