@@ -6,7 +6,7 @@ import contextlib
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError, checked_sweep_dir, lazy_progress
+from weaver_sandbox.cli.common import UserInputError, checked_sweep_dir, lazy_progress, note_kept
 from weaver_sandbox.cli.compare import scheduler_option
 
 
@@ -51,7 +51,8 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
     click.echo(f"running on {pool.description}")
     with _progress(design.name) as on_progress:
         try:
-            outcome = sw.run_sweep(design, out_dir, pool=pool, progress=on_progress, plots=not no_plots)
+            outcome = sw.run_sweep(design, out_dir, pool=pool, progress=on_progress, plots=not no_plots,
+                                   report=lambda line: click.echo(f"note: {line}", err=True))
         finally:
             with contextlib.suppress(KeyboardInterrupt):
                 pool.close()
@@ -61,12 +62,20 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
         click.echo(f"note: {outcome.stale_files} run file(s) in {out_dir}/runs belong to no run of this sweep "
                    "(an earlier version of the file); they are not aggregated")
     if outcome.interrupted:
-        click.echo("interrupted: run the same command again to continue", err=True)
-        raise SystemExit(130)
+        raise _interrupted(outcome, out_dir)
     if outcome.failed:
         for rid, err in outcome.failed[:5]:
             click.echo(f"failed {rid}: {err}", err=True)
         raise SystemExit(1)
+
+
+def _interrupted(outcome, out_dir) -> KeyboardInterrupt:
+    """The interrupt again, after aggregating, so the exit-status wrapper prints one line: the signal and
+    what was kept."""
+    stop = KeyboardInterrupt()
+    note_kept(stop, f"{outcome.skipped + outcome.ran} of {outcome.total} runs kept in {out_dir}/runs; "
+                    "run the same command again to continue")
+    return stop
 
 
 def _progress(label: str):
