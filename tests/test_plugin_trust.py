@@ -286,3 +286,15 @@ def test_a_plugin_raising_in_its_constructor_fails_a_sweep_at_load(tmp_path):
     with pytest.raises(SweepError) as info:
         load_sweep(folder / "sw.yaml")
     assert "bad" in str(info.value)
+
+
+@pytest.mark.parametrize("error", ["RuntimeError('boom')", "TypeError('bad arity')"])
+def test_compare_reports_a_plugin_that_raises_at_build_as_one_line(error, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _plugin(tmp_path, body=f"raise {error}")
+    result = CliRunner().invoke(weaver_cli, ["compare", "flat", "--controllers", "evil.py:Evil", "--runs", "1",
+                                             "--duration", "0.2", "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert "failed to build" in result.output and len(result.output.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()

@@ -132,7 +132,7 @@ def execute_run(spec: RunSpec) -> RunRecord:
 
 def check_controller(scenario) -> None:
     """Build the scenario's controller stack once, without physics: plug-in names and parameters are
-    checked only there. Raises ValueError / TypeError / ImportError naming the problem."""
+    checked only there (sweeps; compare and reproduce use config.scenario.check_build)."""
     from weaver_sandbox.core.controllers import stack_from_scenario
 
     stack_from_scenario(scenario, dt_s=scenario.sim.control_dt_s, rng=np.random.default_rng(0))
@@ -144,7 +144,7 @@ def check_specs(specs: Iterable[RunSpec]) -> None:
     Raises :class:`ExperimentInputError` naming the scenario and the problem (unknown scenario, bad
     override, unknown controller plug-in, bad plug-in parameter).
     """
-    from weaver_sandbox.config.scenario import ScenarioError, load_scenario
+    from weaver_sandbox.config.scenario import ScenarioError, check_build, load_scenario
 
     seen: set[tuple[str, tuple[str, ...]]] = set()
     for spec in specs:
@@ -153,10 +153,6 @@ def check_specs(specs: Iterable[RunSpec]) -> None:
             continue
         seen.add(key)
         try:
-            sc = load_scenario(spec.scenario, list(spec.overrides))
+            check_build(load_scenario(spec.scenario, list(spec.overrides)), spec.scenario)
         except ScenarioError as exc:
             raise ExperimentInputError(str(exc)) from None
-        try:
-            check_controller(sc)
-        except (ValueError, TypeError, ImportError) as exc:
-            raise ExperimentInputError(f"{spec.scenario}: {exc}") from None
