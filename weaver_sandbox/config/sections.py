@@ -122,13 +122,39 @@ class Servo(StrictModel):
 
 
 class Sim(StrictModel):
-    """Simulation rates. The physics rate must be an integer multiple of the control rate, so each
-    control period is a whole number of physics steps (default 1140 Hz = 30 x the 38 Hz servo bus)."""
+    """Simulation rates and Bullet's solver. The physics rate must be an integer multiple of the control
+    rate, so each control period is a whole number of physics steps (default 1140 Hz = 30 x the 38 Hz
+    servo bus). ``solver_iterations``, ``erp``, ``contact_erp``, ``friction_erp`` and ``global_cfm`` are
+    Bullet's (:class:`weaver_sandbox.sim.engine.EngineSettings`, defaults = PyBullet's own).
 
+    ``profile`` names a preset (:data:`weaver_sandbox.sim.engine.PROFILES`): ``reference`` (1140 Hz,
+    Bullet's defaults) or ``fast``. A profile sets the physics rate and the solver keys and wins over
+    the same keys written in the file (every built-in scenario writes ``physics_rate_hz``), so
+    ``sim.profile=fast`` switches any scenario; ``null`` (default) uses the keys as written.
+    """
+
+    profile: str | None = Field(None, description="named preset: reference | fast; null = keys as written")
     physics_rate_hz: float = Field(1140.0, ge=100, le=20000)
     control_rate_hz: float = Field(38.0, gt=0, le=1000, validate_default=True)
+    solver_iterations: int = Field(50, ge=1, le=1000, description="Bullet numSolverIterations")
+    erp: float = Field(0.2, ge=0, le=1, description="Bullet erp (joint constraints)")
+    contact_erp: float = Field(0.08, ge=0, le=1, description="Bullet contactERP")
+    friction_erp: float = Field(0.2, ge=0, le=1, description="Bullet frictionERP")
+    global_cfm: float = Field(0.0, ge=0, le=1, description="Bullet globalCFM")
     imu: Imu = Field(default_factory=Imu, validate_default=True)
     servo: Servo = Field(default_factory=Servo)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _apply_profile(cls, data: Any) -> Any:
+        from weaver_sandbox.sim.engine import PROFILES
+
+        if not isinstance(data, Mapping) or data.get("profile") is None:
+            return data
+        name = data["profile"]
+        if not isinstance(name, str) or name not in PROFILES:
+            raise ValueError(f"profile {show_value(name)} is unknown (known: {', '.join(PROFILES)})")
+        return {**data, **PROFILES[name]}
 
     @field_validator("control_rate_hz")
     @classmethod
@@ -163,6 +189,14 @@ class Sim(StrictModel):
     @property
     def control_dt_s(self) -> float:
         return self.substeps / self.physics_rate_hz
+
+    @property
+    def engine(self):
+        """The solver keys as :class:`weaver_sandbox.sim.engine.EngineSettings`."""
+        from weaver_sandbox.sim.engine import EngineSettings
+
+        return EngineSettings(self.solver_iterations, self.erp, self.contact_erp, self.friction_erp,
+                              self.global_cfm)
 
 
 class Goal(StrictModel):

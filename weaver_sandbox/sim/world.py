@@ -59,6 +59,7 @@ from weaver_sandbox.core.kinematics import (
 )
 from weaver_sandbox.core.robot import GRAVITY_M_S2, JOINT_NAMES, N_JOINTS, N_LEGS, WEAVER, WeaverParams
 from weaver_sandbox.sim.contact import FootContactDriver, FootFriction, StickSlipFriction, SurfaceMap
+from weaver_sandbox.sim.engine import EngineSettings, configure_engine
 from weaver_sandbox.sim.flat_ground import FlatGround, Terrain
 from weaver_sandbox.sim.ground_truth import GroundTruth, classify_contacts
 from weaver_sandbox.sim.imu_model import ImuModel
@@ -116,6 +117,7 @@ class SimRobot:
         foot_friction: the feet's friction model (:mod:`weaver_sandbox.sim.contact`); default
             :class:`~weaver_sandbox.sim.contact.StickSlipFriction` with the material table's pairs for
             the terrain (carpet outside its segments).
+        engine: Bullet's solver parameters (:mod:`weaver_sandbox.sim.engine`); default PyBullet's own.
     """
 
     def __init__(
@@ -134,6 +136,7 @@ class SimRobot:
         settle_s: float = 0.5,
         urdf_path: str | Path = DEFAULT_URDF,
         foot_friction: FootFriction | None = None,
+        engine: EngineSettings | None = None,
     ) -> None:
         self.substeps = substeps_for(control_dt_s, physics_dt_s)
         self.params = params
@@ -152,6 +155,7 @@ class SimRobot:
         with quiet_stdout_fd():
             self.client = _Client(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self._build_world(Path(urdf_path))
+        self.engine = configure_engine(self.client, engine)
         model = foot_friction if foot_friction is not None else StickSlipFriction(SurfaceMap.for_terrain(self.terrain))
         self.feet_contact = FootContactDriver(self.client, self.robot_id, self.foot_links, self.terrain_ids, model,
                                              self.physics_dt_s)

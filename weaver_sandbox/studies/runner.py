@@ -159,7 +159,7 @@ def build_simulation(scenario: Scenario, rngs: dict[str, np.random.Generator], *
     x, y, yaw = start_pose(scenario, rngs["start"])
     return SimRobot(params, terrain=terrain, servos=servos, imu=imu, gui=gui,
                     control_dt_s=sim.control_dt_s, physics_dt_s=sim.physics_dt_s,
-                    spawn_xy_m=(x, y), spawn_yaw_rad=yaw)
+                    spawn_xy_m=(x, y), spawn_yaw_rad=yaw, engine=sim.engine)
 
 
 def build_scenario_controller(scenario: Scenario, dt_s: float, rng: np.random.Generator,

@@ -1,0 +1,61 @@
+"""Bullet's solver and contact parameters for one world, and the named profiles that set them.
+
+:class:`EngineSettings` holds what ``setPhysicsEngineParameter`` exposes that changes results besides the
+time step: the solver's iteration count and the error-reduction / constraint-force-mixing factors.
+Its defaults are the values PyBullet's physics server starts with (bullet3
+``PhysicsServerCommandProcessor::createEmptyDynamicsWorld`` and ``btContactSolverInfo``: 50 iterations,
+``erp`` 0.2, ``contactERP`` 0.08, ``frictionERP`` 0.2, ``globalCFM`` 0), so applying the defaults leaves
+every run bit-identical to one that never set them. :func:`configure_engine` is called once per world,
+before the first step.
+
+:data:`PROFILES` names presets of physics rate + these settings (``reference`` = the defaults at
+1140 Hz; ``fast`` chosen by ``weaver converge``, evidence in docs/decisions/converge.md). No PyBullet
+import here: the client is passed in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    """Bullet solver parameters (dimensionless).
+
+    ``solver_iterations``: sequential-impulse iterations per step (``numSolverIterations``);
+    ``erp``: error reduction of joint and non-contact constraints per step (``erp``);
+    ``contact_erp``: of contact penetration (``contactERP``);
+    ``friction_erp``: of friction anchors (``frictionERP``);
+    ``global_cfm``: constraint force mixing, a softening added to every constraint (``globalCFM``).
+    """
+
+    solver_iterations: int = 50
+    erp: float = 0.2
+    contact_erp: float = 0.08
+    friction_erp: float = 0.2
+    global_cfm: float = 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+#: PyBullet's own start-up values (see the module docstring).
+BULLET_DEFAULTS = EngineSettings()
+
+#: Named presets of ``sim`` keys: physics rate (Hz) and the :class:`EngineSettings` fields.
+#: ``fast``: 380 Hz (10 physics steps per 38 Hz control tick) with 20 solver iterations and
+#: Bullet's contact defaults, chosen by the convergence study (docs/decisions/converge.md).
+PROFILES: dict[str, dict[str, Any]] = {
+    "reference": {"physics_rate_hz": 1140.0, **BULLET_DEFAULTS.as_dict()},
+    "fast": {"physics_rate_hz": 380.0, **{**BULLET_DEFAULTS.as_dict(), "solver_iterations": 20}},
+}
+
+
+def configure_engine(client: Any, settings: EngineSettings | None = None) -> EngineSettings:
+    """Set ``settings`` (default :data:`BULLET_DEFAULTS`) on a connected ``BulletClient``; returns them."""
+    s = settings if settings is not None else BULLET_DEFAULTS
+    client.setPhysicsEngineParameter(numSolverIterations=int(s.solver_iterations), erp=float(s.erp),
+                                     contactERP=float(s.contact_erp), frictionERP=float(s.friction_erp),
+                                     globalCFM=float(s.global_cfm))
+    return s
