@@ -27,6 +27,7 @@ COMMANDS: dict[str, str] = {
     "sweep": ".sweep:sweep",
     "servo-bench": ".servo:servo_bench",
     "readme": ".readme:readme",
+    "converge": ".converge:converge",
 }
 
 #: One line per command for ``weaver --help`` (<= 60 characters, so it fits an 80-column terminal
@@ -45,6 +46,7 @@ SHORT_HELP: dict[str, str] = {
     "sweep": "Resumable parameter sweeps (local processes or Dask).",
     "readme": "Regenerate the README's reproduction table from records.",
     "servo-bench": "One servo on the bench: torque-speed, friction, heating.",
+    "converge": "Metrics vs physics rate, solver iterations, ERP/CFM.",
 }
 
 

@@ -1,0 +1,71 @@
+"""``weaver converge``: the physics convergence study (rate, solver iterations, ERP/CFM)."""
+
+from __future__ import annotations
+
+import click
+
+from weaver_sandbox.cli.common import UserInputError, out_folder_option, workers_option
+from weaver_sandbox.cli.compare import check_batch_options, run_with_progress, scheduler_option
+
+
+@click.command()
+@click.option("--quick", is_flag=True, help="A small grid (380 Hz, 20 iterations, both; 4-8 s runs).")
+@click.option("--reps", type=int, default=3, show_default=True,
+              help="Repetitions of the reference (seeds 0..reps-1 of --seed) for the run-to-run spread.")
+@click.option("--seed", "root_seed", type=int, default=0, show_default=True, help="Root seed of the repetitions.")
+@workers_option
+@scheduler_option
+@out_folder_option(default="results/converge", show_default=True, help="Results folder.")
+@click.option("--max-duration", "max_duration_s", type=float, default=None,
+              help="Cap every run's simulated time in s (smoke tests only).")
+def converge(quick, reps, root_seed, workers, scheduler, out_dir, max_duration_s):
+    """Every metric the reproduction uses against the physics engine's settings.
+
+    \b
+    Physics rate 1140 / 570 / 380 / 228 Hz (the control rate stays 38 Hz: 30 / 15 / 10 / 6 physics
+    steps per tick), solver iterations 50 / 20 / 10, contactERP 0.04 / 0.16, globalCFM 1e-4, and
+    rate + iteration combinations, each against the reference (1140 Hz, 50 iterations, Bullet's
+    defaults) on the same seed: CoT, velocity, foot slip on flat ground and on the testbed (plus its
+    progress and S_roll / S_pitch in segment A), incline verdicts either side of each limit. The
+    reference runs --reps times to show the run-to-run spread. Writes converge.json and
+    converge_*.png, and names the coarsest setting that keeps every metric within 3 % (or the spread)
+    and every verdict: the candidate for sim.profile fast.
+    """
+    import time
+
+    from weaver_sandbox.io.results import staged_directory
+    from weaver_sandbox.studies import batch
+    from weaver_sandbox.studies import converge as study
+
+    try:
+        check_batch_options(workers, root_seed)
+        if reps < 2:
+            raise batch.ExperimentInputError(f"--reps must be >= 2 (the spread needs two runs), got {reps}")
+        if max_duration_s is not None and not max_duration_s > 0:
+            raise batch.ExperimentInputError(f"--max-duration must be > 0 s, got {max_duration_s}")
+        grid, study_cases = study.settings(quick), study.cases(quick)
+        specs = study.plan_study(grid, study_cases, reps=reps, root_seed=root_seed, max_duration_s=max_duration_s)
+        batch.check_specs(specs)
+    except ValueError as exc:
+        raise UserInputError(str(exc)) from None
+    click.echo(f"convergence study: {len(grid)} settings x {len(study_cases)} cases, {len(specs)} runs", err=True)
+    t0 = time.perf_counter()
+    config = {"quick": quick, "reps": reps, "root_seed": root_seed, "max_duration_s": max_duration_s,
+              "workers": workers}
+    with staged_directory(out_dir) as stage:
+        records = run_with_progress(specs, workers, "converge", scheduler)
+        config["wall_time_s"] = time.perf_counter() - t0
+        a = study.write_study(records, grid, study_cases, config, stage)
+    _echo(a)
+    click.echo(f"results: {out_dir}/converge.json and {len(a['figures'])} figures")
+
+
+def _echo(a) -> None:
+    click.echo(f"{'setting':<18} {'holds':<6} {'worst':>7} {'speed-up':>8}")
+    for r in a["settings"]:
+        worst = "-" if r["worst_rel"] is None else f"{100 * r['worst_rel']:.1f}%"
+        sp = "-" if r["speedup"] is None else f"x{r['speedup']:.2f}"
+        click.echo(f"{r['name']:<18} {'yes' if r['holds'] else 'no':<6} {worst:>7} {sp:>8}")
+    fast = a.get("fast")
+    click.echo(f"fast candidate: {fast['setting']} (x{fast['speedup']:.2f})" if fast else
+               "fast candidate: none holds")
