@@ -26,6 +26,8 @@ METRICS = {"flat": ("cot", "mean_velocity_mps", "foot_slip_m"),
 #: The testbed's S_i (eq. 23, %) in segment A: position and impedance + inclination on one seed.
 S_METRICS = ("s_roll_A_pct", "s_pitch_A_pct")
 S_CASE = "testbed_S"
+#: A setting must be at least this much faster (summed run wall time) to be a ``fast`` candidate.
+MIN_SPEEDUP = 1.2
 
 
 def _num(v) -> float | None:
@@ -149,8 +151,10 @@ def _cost(s: Mapping) -> tuple[float, float]:
 
 def choose_fast(rows: Sequence[Mapping]) -> dict | None:
     """The coarsest setting that holds (lowest physics rate, then fewest iterations, then the largest
-    measured speed-up), among those that change only rate and iterations; None if none holds."""
-    ok = [r for r in rows if r["axis"] in ("physics_rate_hz", "solver_iterations", "combined") and r["holds"]]
+    measured speed-up) among those that change only rate and iterations and are measurably faster
+    (speed-up >= :data:`MIN_SPEEDUP`); None if none does."""
+    ok = [r for r in rows if r["axis"] in ("physics_rate_hz", "solver_iterations", "combined") and r["holds"]
+          and (r["speedup"] or 0.0) >= MIN_SPEEDUP]
     if not ok:
         return None
     best = min(ok, key=lambda r: (*_cost(r), -(r["speedup"] or 0.0)))

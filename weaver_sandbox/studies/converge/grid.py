@@ -64,14 +64,14 @@ def _combo(hz: float, n: int) -> Setting:
 
 
 def settings(quick: bool = False) -> list[Setting]:
-    """The grid, the reference first. Quick: the rate and iteration axes at two points each."""
+    """The grid, the reference first: rate 570 / 380 / 228 Hz, 10 solver iterations, contactERP 0.04,
+    globalCFM 1e-4, one axis at a time. Quick: the rate and iteration axes at one point each."""
     ref = Setting(REFERENCE, REFERENCE, 1140.0)
     if quick:
         return [ref, _rate(380.0), _iters(20), _combo(380.0, 20)]
-    return [ref, *(_rate(hz) for hz in (570.0, 380.0, 228.0)), *(_iters(n) for n in (20, 10)),
-            *(Setting(f"contact_erp {v:g}", "contact_erp", v, (("contact_erp", v),)) for v in (0.04, 0.16)),
-            Setting("global_cfm 1e-4", "global_cfm", 1e-4, (("global_cfm", 1e-4),)),
-            _combo(380.0, 20), _combo(228.0, 20)]
+    return [ref, *(_rate(hz) for hz in (570.0, 380.0, 228.0)), _iters(10),
+            Setting("contact_erp 0.04", "contact_erp", 0.04, (("contact_erp", 0.04),)),
+            Setting("global_cfm 1e-4", "global_cfm", 1e-4, (("global_cfm", 1e-4),))]
 
 
 def _incline(kind: str, cs, angle: float, duration_s: float) -> Case:
@@ -84,7 +84,7 @@ def cases(quick: bool = False) -> list[Case]:
     limit the full reproduction found (impedance + inclination walks 35 deg, not 40, stands 35, not
     40; position stands 50, not 55)."""
     out = [Case(f"flat_{cs.slug}", "flat", "flat", cs, 4.0 if quick else 8.0) for cs in (POSITION, IMPEDANCE)]
-    out += [Case(f"testbed_{cs.slug}", "testbed", "testbed", cs, 8.0 if quick else 25.0)
+    out += [Case(f"testbed_{cs.slug}", "testbed", "testbed", cs, 8.0 if quick else 20.0)
             for cs in (POSITION, IMPEDANCE)]
     if quick:
         return out + [_incline("static", IMPEDANCE, 40.0, 4.0)]
@@ -99,13 +99,15 @@ def spec_tag(setting: Setting, case: Case) -> str:
 
 def plan_study(grid: Sequence[Setting], study_cases: Sequence[Case], *, reps: int = 3, root_seed: int = 0,
                max_duration_s: float | None = None) -> list[bx.RunSpec]:
-    """Every run of the study (reference ``reps`` times, other settings once, on seed 0), no folders."""
+    """Every run of the study, no folders: the reference's flat and testbed cases ``reps`` times (the
+    spread), everything else once on seed 0."""
     seeds = bx.derive_seeds(root_seed, reps)
     keep = (*bx.KEPT_SERIES, "on_terrain")
     specs = []
     for s in grid:
         for c in study_cases:
-            for k, seed in enumerate(seeds if s.axis == REFERENCE else seeds[:1]):
+            repeated = s.axis == REFERENCE and c.kind in ("flat", "testbed")  # verdicts: seed 0 only
+            for k, seed in enumerate(seeds if repeated else seeds[:1]):
                 d = c.duration_s if max_duration_s is None else min(c.duration_s, max_duration_s)
                 ov = bx.run_overrides(c.controller.leg, c.controller.inclination, seed, d,
                                       [*c.extra, *s.overrides])
