@@ -16,7 +16,9 @@ from weaver_sandbox.cli.common import UserInputError
 def readme(check, readme_path):
     """Rewrite the part of README.md between the reproduce:begin and reproduce:end markers from
     docs/reproduction/quick/reproduce.json and docs/reproduction/full/reproduce.json (written by
-    `weaver reproduce --record` and `weaver reproduce --full --record`)."""
+    `weaver reproduce --record` and `weaver reproduce --full --record`), and the part between the
+    performance:begin and performance:end markers (if present) from docs/performance/converge.json
+    and docs/performance/validation.json."""
     from pathlib import Path
 
     from weaver_sandbox.studies.reproduce import readme as gen
@@ -25,7 +27,7 @@ def readme(check, readme_path):
     try:
         if check:
             text = path.read_text()
-            ok = gen.replace_block(text, gen.readme_block(gen.load_records())) == text
+            ok = gen.generated_text(text) == text
             click.echo(f"{path}: {'up to date' if ok else 'differs from the records (run: weaver readme)'}")
             sys.exit(0 if ok else 1)
         changed = gen.update_readme(path)

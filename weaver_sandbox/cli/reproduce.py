@@ -24,10 +24,12 @@ from weaver_sandbox.cli.compare import check_batch_options, run_with_progress, s
               help="Results folder (replaced only when the report is complete).")
 @click.option("--max-duration", "max_duration_s", type=float, default=None,
               help="Cap every run's simulated time in s (smoke tests only: the report then says so).")
+@click.option("--profile", type=click.Choice(["reference", "fast"]), default="reference", show_default=True,
+              help="Engine profile of every run (sim.profile; fast: see weaver converge); reproduce.json names it.")
 @click.option("--no-run-plots", is_flag=True, help="Skip the per-run PNGs under runs/ (the report's figures stay).")
 @click.option("--record", is_flag=True, help="Also store reproduce.json (with the commit) as "
               "docs/reproduction/<quick|full>/reproduce.json and regenerate the README's table from it.")
-def reproduce(full, runs, root_seed, workers, scheduler, out_dir, max_duration_s, no_run_plots, record):
+def reproduce(full, runs, root_seed, workers, scheduler, out_dir, max_duration_s, profile, no_run_plots, record):
     """Run the paper's experiments (section IV) and write report.md with its figures.
 
     \b
@@ -55,14 +57,15 @@ def reproduce(full, runs, root_seed, workers, scheduler, out_dir, max_duration_s
         if record and max_duration_s is not None:
             raise batch.ExperimentInputError("--record stores the README's numbers: not with --max-duration")
         cfg = (report.ReproduceConfig.full_counts if full else report.ReproduceConfig.quick)(runs, root_seed)
-        cfg = replace(cfg, max_duration_s=max_duration_s)
+        cfg = replace(cfg, max_duration_s=max_duration_s, profile=profile)
         specs = report.plan_reproduction(cfg)
         if no_run_plots:
             specs = [replace(s, plots=False) for s in specs]
         batch.check_specs(specs)
     except ValueError as exc:
         raise UserInputError(str(exc)) from None
-    click.echo(f"{'full' if full else 'quick'} reproduction: {len(specs)} runs, {workers} worker(s)", err=True)
+    click.echo(f"{'full' if full else 'quick'} reproduction: {len(specs)} runs, {workers} worker(s), "
+               f"profile {profile}", err=True)
     t0, commit = time.perf_counter(), git_commit()  # the code the runs use: read before they start
     with staged_directory(out_dir) as stage:
         records = run_with_progress(batch.place_specs(specs, stage), workers, "reproduce", scheduler)

@@ -47,6 +47,8 @@ class ReproduceConfig:
     root_seed: int = 0
     #: Cap on every run's simulated time (s), for smoke tests only: capped runs are not the experiments.
     max_duration_s: float | None = None
+    #: The engine profile every run uses (``sim.profile``, :data:`weaver_sandbox.sim.engine.PROFILES`).
+    profile: str = "reference"
 
     @classmethod
     def quick(cls, runs: int | None = None, root_seed: int = 0) -> ReproduceConfig:
@@ -65,7 +67,7 @@ class ReproduceConfig:
                 "runs_testbed_impedance": self.runs_testbed, "runs_testbed_position": 2,
                 "walk_angles_deg": list(self.walk_angles), "static_angles_deg": list(self.static_angles),
                 "edge_angles_deg": list(self.edge_angles), "root_seed": self.root_seed,
-                "max_duration_s": self.max_duration_s}
+                "max_duration_s": self.max_duration_s, "profile": self.profile}
 
 
 def testbed_segments(scenario: str = "testbed") -> dict[str, tuple[float, float]]:
@@ -96,7 +98,8 @@ class _Plan:
         self.specs: list[bx.RunSpec] = []
 
     def add(self, scenario, cs, k, seed, tag, folder, extra=()) -> None:
-        ov = tuple(bx.run_overrides(cs.leg, cs.inclination, seed, self.cfg.max_duration_s, list(extra)))
+        ov = tuple(bx.run_overrides(cs.leg, cs.inclination, seed, self.cfg.max_duration_s,
+                                    [*extra, f"sim.profile={self.cfg.profile}"]))
         self.specs.append(bx.RunSpec(scenario, ov, cs.label, k, seed, tag, folder))
 
 

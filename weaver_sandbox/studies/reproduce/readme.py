@@ -104,13 +104,22 @@ def replace_block(text: str, block: str) -> str:
     return text[:i] + block + text[j + len(END):]
 
 
+def generated_text(text: str, root: Path = REPO_ROOT) -> str:
+    """``text`` (a README) with its generated blocks from the committed records: the reproduction table
+    and, where the README has its markers, the performance section (:mod:`weaver_sandbox.studies.converge.readme`)."""
+    from weaver_sandbox.studies.converge import readme as performance
+
+    text = replace_block(text, readme_block(load_records(root)))
+    return performance.replace_if_marked(text, performance.block_from_records(root))
+
+
 def update_readme(readme: Path | None = None, root: Path = REPO_ROOT) -> bool:
-    """Rewrite the README's generated block from the committed records; True if the file changed."""
+    """Rewrite the README's generated blocks from the committed records; True if the file changed."""
     from weaver_sandbox.io.results import atomic_write_text
 
     readme = readme or root / "README.md"
     old = readme.read_text()
-    new = replace_block(old, readme_block(load_records(root)))
+    new = generated_text(old, root)
     if new != old:
         atomic_write_text(readme, new)
     return new != old
