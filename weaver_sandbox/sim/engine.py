@@ -44,11 +44,12 @@ class EngineSettings:
 BULLET_DEFAULTS = EngineSettings()
 
 #: Named presets of ``sim`` keys: physics rate (Hz) and the :class:`EngineSettings` fields.
-#: ``fast``: 380 Hz (10 physics steps per 38 Hz control tick) with 20 solver iterations and
-#: Bullet's contact defaults, chosen by the convergence study (docs/decisions/converge.md).
+#: ``fast``: 228 Hz (6 physics steps per 38 Hz control tick) with Bullet's solver defaults, chosen by
+#: the convergence study (docs/decisions/converge.md): fewer solver iterations change nothing because
+#: the solver already stops early, so only the rate buys time.
 PROFILES: dict[str, dict[str, Any]] = {
     "reference": {"physics_rate_hz": 1140.0, **BULLET_DEFAULTS.as_dict()},
-    "fast": {"physics_rate_hz": 380.0, **{**BULLET_DEFAULTS.as_dict(), "solver_iterations": 20}},
+    "fast": {"physics_rate_hz": 228.0, **BULLET_DEFAULTS.as_dict()},
 }
 
 
