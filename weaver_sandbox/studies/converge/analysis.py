@@ -26,6 +26,8 @@ METRICS = {"flat": ("cot", "mean_velocity_mps", "foot_slip_m"),
 #: The testbed's S_i (eq. 23, %) in segment A: position and impedance + inclination on one seed.
 S_METRICS = ("s_roll_A_pct", "s_pitch_A_pct")
 S_CASE = "testbed_S"
+#: S_i are compared in points of their 100 % scale (their reference value can be near 0).
+S_SCALE_PCT = 100.0
 #: A setting must be at least this much faster (summed run wall time) to be a ``fast`` candidate.
 MIN_SPEEDUP = 1.2
 
@@ -97,15 +99,17 @@ def spreads(ref_reps: Sequence[Mapping]) -> dict[str, dict[str, dict]]:
             for case_name, values in ref_reps[0].items() if "success" not in values}
 
 
-def compare_metric(value, ref, spread: Mapping) -> dict:
-    """One metric against the reference run on the same seed."""
+def compare_metric(value, ref, spread: Mapping, scale: float | None = None) -> dict:
+    """One metric against the reference run on the same seed; ``rel`` is the difference over ``scale``
+    (default ``|ref|``; the S_i, percentages that can be near 0, use 100 %: a difference in points)."""
     v, r = _num(value), _num(ref)
     if v is None or r is None:
         return {"value": v, "ref": r, "rel": None, "holds": v is None and r is None}
-    rel = (v - r) / abs(r) if r != 0 else (0.0 if v == 0 else math.inf)
+    denom = scale if scale is not None else abs(r)
+    rel = (v - r) / denom if denom != 0 else (0.0 if v == r else math.inf)
     std = spread.get("std") or 0.0
     mean = spread.get("mean")
-    spread_rel = std / abs(mean) if mean else None
+    spread_rel = std / scale if scale is not None else (std / abs(mean) if mean else None)
     holds = abs(rel) <= TOLERANCE or abs(v - r) <= std
     return {"value": v, "ref": r, "rel": rel, "spread_rel": spread_rel, "holds": bool(holds)}
 
@@ -121,7 +125,8 @@ def compare_setting(values: Mapping, ref: Mapping, spread: Mapping) -> dict:
                                    "ref_margin": ref_vals.get("progress_m", ref_vals.get("slip_m")),
                                    "holds": vals.get("success") == ref_vals["success"]}
         else:
-            metrics[case_name] = {m: compare_metric(vals.get(m), ref_vals.get(m), spread.get(case_name, {}).get(m, {}))
+            metrics[case_name] = {m: compare_metric(vals.get(m), ref_vals.get(m), spread.get(case_name, {}).get(m, {}),
+                                                    S_SCALE_PCT if m in S_METRICS else None)
                                   for m in _metric_names(ref_vals)}
         if "status" in ref_vals:
             statuses[case_name] = {"value": vals.get("status"), "ref": ref_vals["status"],
@@ -199,3 +204,22 @@ def json_ready(value):
     if isinstance(value, np.bool_):
         return bool(value)
     return value
+
+
+def rejudge(a: Mapping) -> dict:
+    """A stored study (``converge.json``) judged again from its stored values, references and spreads
+    with this module's rules (after a rule changes, without running anything again)."""
+    out = dict(a)
+    rows = []
+    for row in a["settings"]:
+        metrics = {case: {m: compare_metric(c["value"], c["ref"], a["spread"].get(case, {}).get(m, {}),
+                                            S_SCALE_PCT if m in S_METRICS else None) for m, c in ms.items()}
+                   for case, ms in row["metrics"].items()}
+        holds = all(c["holds"] for ms in metrics.values() for c in ms.values()) and \
+            all(v["holds"] for v in row["verdicts"].values()) and all(s["holds"] for s in row["statuses"].values())
+        new = {**row, "metrics": metrics, "holds": bool(holds)}
+        new["worst_rel"] = worst_rel(new)
+        rows.append(new)
+    out["settings"] = rows
+    out["fast"] = choose_fast(rows)
+    return json_ready(out)

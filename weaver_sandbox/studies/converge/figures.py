@@ -29,6 +29,13 @@ def _points(a: Mapping, axis: str, case: str, metric: str) -> tuple[list[float],
     return [p[0] for p in pts], [p[1] for p in pts]
 
 
+def _ylim(ax, band: float) -> tuple[float, float]:
+    """Limits that show every plotted point and the band, at most +-150 % (a spread bar may be cut)."""
+    ys = [abs(y) for line in ax.get_lines() for y in line.get_ydata()]
+    top = min(150.0, max([2.0 * band, *ys]) * 1.15)
+    return -top, top
+
+
 def _verdict_note(a: Mapping, axis: str) -> str:
     changed = [f"{row['name']}: {case}" for row in a["settings"] if row["axis"] == axis
                for case, v in row["verdicts"].items() if not v["holds"]]
@@ -46,7 +53,7 @@ def plot_axis(a: Mapping, axis: str, path: Path) -> Path | None:
     ref = next(r for r in a["settings"] if r["axis"] == REFERENCE)
     case_names = list(ref["metrics"])
     fig = Figure(figsize=(3.2 * len(case_names), 3.4))
-    axes = fig.subplots(1, len(case_names), squeeze=False, sharey=True)
+    axes = fig.subplots(1, len(case_names), squeeze=False)
     band = 100.0 * a["tolerance"]
     for ax, case in zip(axes[0], case_names, strict=True):
         ax.axhspan(-band, band, color="0.88", zorder=0)
@@ -57,11 +64,14 @@ def plot_axis(a: Mapping, axis: str, path: Path) -> Path | None:
             if spread.get("mean") and spread.get("std") is not None:
                 ax.errorbar([AXES[axis][0]], [0.0], yerr=[100.0 * spread["std"] / abs(spread["mean"])],
                             color=line.get_color(), capsize=3, lw=1)
-        ax.set_title(case, fontsize=9)
+        ax.set_ylim(*_ylim(ax, band))
+        ax.set_title(case + (" (points of 100 %)" if case == "testbed_S" else ""), fontsize=9)
         ax.set_xlabel(AXES[axis][1], fontsize=8)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 5))
         ax.legend(fontsize=6)
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("difference to reference (%)")
+    axes[0][0].set_ylim(*_ylim(axes[0][0], band))
     fig.suptitle(f"{axis}: grey = +-{band:g} %, bars = run-to-run spread (std); {_verdict_note(a, axis)}",
                  fontsize=8)
     fig.tight_layout()
