@@ -165,7 +165,7 @@ def test_performance_block_from_a_study():
     fast = dict(row, name="380 Hz", axis="physics_rate_hz", keys={"physics_rate_hz": 380.0}, worst_rel=0.01,
                 speedup=2.5)
     a = {"config": {"reps": 3, "root_seed": 0}, "n_runs": 10, "tolerance": 0.03, "settings": [row, fast],
-         "fast": {"setting": "380 Hz"}}
+         "fast": {"setting": "380 Hz", "speedup": 2.5}}
     block = perf.performance_block(a)
     assert block.startswith(perf.BEGIN) and block.endswith(perf.END)
     assert "| 380 Hz | 10 | 50 | 1.0 % |" in block and "**380 Hz**" in block

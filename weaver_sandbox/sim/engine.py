@@ -44,9 +44,11 @@ class EngineSettings:
 BULLET_DEFAULTS = EngineSettings()
 
 #: Named presets of ``sim`` keys: physics rate (Hz) and the :class:`EngineSettings` fields.
-#: ``fast``: 228 Hz (6 physics steps per 38 Hz control tick) with Bullet's solver defaults, chosen by
-#: the convergence study (docs/decisions/converge.md): fewer solver iterations change nothing because
-#: the solver already stops early, so only the rate buys time.
+#: ``fast``: 228 Hz (6 physics steps per 38 Hz control tick) with Bullet's solver defaults: the only
+#: rate of the convergence study that runs ~3x faster (fewer solver iterations save nothing: the solver
+#: already stops early). Flat and slope walking CoT / velocity stay within 2.4 %; the static incline
+#: verdicts (position at 45 and 50 deg) and the testbed do not (the stick-slip foot model's speed band
+#: sees the larger per-step contact speeds): docs/decisions/converge.md.
 PROFILES: dict[str, dict[str, Any]] = {
     "reference": {"physics_rate_hz": 1140.0, **BULLET_DEFAULTS.as_dict()},
     "fast": {"physics_rate_hz": 228.0, **BULLET_DEFAULTS.as_dict()},

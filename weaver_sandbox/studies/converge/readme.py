@@ -64,12 +64,23 @@ def _validation_lines(v: Mapping | None) -> list[str]:
     if not v:
         return ["The fast profile's side-by-side reproduction is not recorded yet "
                 "(`docs/performance/validation.json`)."]
-    lines = [f"Side by side in one run ({v['what']}): verdicts {v['verdicts']}; wall time reference "
-             f"{v['wall_reference_s']:.0f} s, fast {v['wall_fast_s']:.0f} s ({v['wall_ratio']:.2f}x)."]
+    cap = f", every run capped at {v['max_duration_s']:g} s simulated" if v.get("max_duration_s") else ""
+    lines = [f"`sim.profile: fast` side by side with `reference` in one run ({v['what']}{cap}): verdicts "
+             f"{v['verdicts']}; summed run wall time reference {v['wall_reference_s']:.0f} s, fast "
+             f"{v['wall_fast_s']:.0f} s ({v['wall_ratio']:.2f}x)."]
     rows = [[d["what"], f"{d['reference']:.4g}", f"{d['fast']:.4g}", _pct(d["rel"])] for d in v["deltas"]]
     if rows:
         lines += ["", bx.markdown_table(["metric", "reference", "fast", "difference"], rows).rstrip("\n")]
     return lines
+
+
+def _fast_line(fast: Mapping) -> str:
+    if fast.get("setting"):
+        return (f"The study's coarsest setting that holds: **{fast['setting']}** ({fast['speedup']:.2f}x). "
+                "`sim.profile: fast` is documented in docs/decisions/converge.md.")
+    return ("No setting of the study that runs faster holds every metric and verdict, so `sim.profile: fast` "
+            "(`--set sim.profile=fast`, `weaver reproduce --profile fast`) is a documented compromise, not a "
+            "validated equivalent: docs/decisions/converge.md.")
 
 
 def performance_block(study: Mapping | None, validation: Mapping | None = None) -> str:
@@ -85,9 +96,9 @@ def performance_block(study: Mapping | None, validation: Mapping | None = None) 
               "tick, 50 solver iterations, Bullet's contact defaults) on the same seed; a metric holds within "
               f"{100 * study['tolerance']:g} % or within the reference's run-to-run spread (std).", "",
               settings_table(study), "",
-              f"The study's coarsest setting that holds: **{fast.get('setting', 'none')}**. "
-              "`sim.profile: fast` (`--set sim.profile=fast`, `weaver reproduce --profile fast`) is "
-              "documented in docs/decisions/converge.md.", "", *_validation_lines(validation), "",
+              "Wall speed-up: summed run wall time against the reference's, measured on the shared machine "
+              "while the study ran (settings that do the same work as the reference show how noisy it is).", "",
+              _fast_line(fast), "", *_validation_lines(validation), "",
               "Regenerate with `weaver converge` (copy converge.json to docs/performance/) and `weaver readme`.",
               "", END]
     return "\n".join(lines)
