@@ -31,6 +31,7 @@ GOAL_RATIO = 1.25
 #: A profile of the engine (``sim.profile``) is one more line, e.g. ``"fast": {"sim.profile": "fast"}``.
 PROFILES: dict[str, dict[str, str]] = {
     "reference": {},
+    "fast": {"sim.profile": "fast"},
 }
 
 #: Wall clock, for the real-time factors.
