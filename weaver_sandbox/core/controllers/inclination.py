@@ -40,7 +40,10 @@ Filtering (against feedback oscillation): the estimate is affected by body sway,
 compliance (impedance) and the tripod switches, and the posed body changes the measured feet. The
 rotation vector is low-passed with ``filter_tau_s`` (default 0.5 s, i.e. slower than one 1 Hz stride
 so the stance-set switches average out), then rate limited to ``max_rate_rad_s`` and clipped to
-``max_inclination_rad``. With fewer than three stance feet the last estimate is held.
+``max_inclination_rad`` (a guard against absurd plane fits, not part of the paper's method; its default
+75 deg lies above any slope a rubber foot of the material table can stand on, 57 deg at mu_s 1.56, so it
+never cuts a standable slope: docs/decisions/stand.md). With fewer than three stance feet the last
+estimate is held.
 """
 
 from __future__ import annotations
@@ -77,7 +80,7 @@ class InclinationParams:
     body_height_m: float | None = None
     filter_tau_s: float = 0.5
     max_rate_rad_s: float = 0.5
-    max_inclination_rad: float = 0.7854
+    max_inclination_rad: float = 1.3090  # 75 deg
 
     def __post_init__(self) -> None:
         for name in ("k_p1", "k_r1", "k_p2", "k_r2"):
