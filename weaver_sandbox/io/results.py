@@ -10,19 +10,18 @@ the sandbox wrote everything in it.
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import json
 import math
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
 
 from weaver_sandbox.io import outdir
+from weaver_sandbox.io.series import csv_chunks
 
 
 def _umask() -> int:
@@ -33,13 +32,20 @@ def _umask() -> int:
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, rename)."""
+    return atomic_write_chunks(path, (data,))
+
+
+def atomic_write_chunks(path: str | os.PathLike, chunks: Iterable[bytes]) -> Path:
+    """Write the concatenation of ``chunks`` to ``path`` atomically, one chunk in memory at a time
+    (temp file in the same folder, fsync, rename; an interrupted write leaves no ``path``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 would hide results from other users
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            for chunk in chunks:
+                f.write(chunk)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -102,16 +108,15 @@ def flatten_series(series: Mapping[str, np.ndarray], joint_names: list[str]) -> 
 
 
 def series_to_csv(series: Mapping[str, np.ndarray], joint_names: list[str]) -> str:
-    """CSV text of a flattened time series (one row per control tick)."""
-    cols = flatten_series(series, joint_names)
-    names = list(cols)
-    data = np.column_stack([np.asarray(cols[n], dtype=float) for n in names]) if names else np.zeros((0, 0))
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(names)
-    for row in data:
-        writer.writerow([repr(float(v)) for v in row])
-    return buf.getvalue()
+    """CSV text of a flattened time series (one row per control tick), all in memory: short series only
+    (a run's folder gets :func:`write_series_csv`)."""
+    return b"".join(csv_chunks(flatten_series(series, joint_names))).decode("utf-8")
+
+
+def write_series_csv(path: str | os.PathLike, series: Mapping[str, np.ndarray], joint_names: list[str]) -> Path:
+    """Write the CSV of :func:`series_to_csv` to ``path`` atomically, a block of rows at a time (memory
+    bounded however long the series; same bytes)."""
+    return atomic_write_chunks(path, csv_chunks(flatten_series(series, joint_names)))
 
 
 def read_json_record(path: str | os.PathLike, require: tuple[str, ...] = ()) -> dict | None:

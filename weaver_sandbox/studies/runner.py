@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -43,6 +44,7 @@ class RunResult:
     segments: dict[str, tuple[float, float]] = field(default_factory=dict)
     wall_time_s: float = 0.0
     message: str = ""
+    peak_rss_mib: float = 0.0  #: the process's peak resident memory when the run ended (MiB; 0 if unknown)
 
 
 def random_streams(seed: int) -> dict[str, np.random.Generator]:
@@ -58,7 +60,9 @@ def termination_rules(scenario: Scenario) -> TerminationRules:
 
 
 class SeriesRecorder:
-    """Preallocated arrays for ``n`` ticks; :meth:`arrays` returns the filled part."""
+    """The run's series for up to ``n`` ticks, streamed to disk through a fixed-size buffer
+    (:class:`weaver_sandbox.io.series.SeriesStream`, spool in ``spool_dir``, default ``TMPDIR``);
+    :meth:`arrays` returns the recorded ticks as (ticks, ...) arrays, memory-mapped from the spool."""
 
     SHAPES = {
         "t_s": (), "body_pos_m": (3,), "body_vel_mps": (3,), "body_rpy_rad": (3,), "body_rate_rad_s": (3,),
@@ -70,15 +74,25 @@ class SeriesRecorder:
     }
     BOOL = ("contact", "on_terrain", "foot_sliding")
 
-    def __init__(self, n: int):
-        self._data = {k: np.zeros((n, *s), dtype=bool if k in self.BOOL else float) for k, s in self.SHAPES.items()}
-        self.n = 0
+    def __init__(self, n: int, *, spool_dir=None, chunk_ticks: int | None = None):
+        from weaver_sandbox.io.series import CHUNK_TICKS, SeriesStream
+
+        dtypes = {k: bool if k in self.BOOL else float for k in self.SHAPES}
+        self._stream = SeriesStream(self.SHAPES, dtypes, n, chunk_ticks=chunk_ticks or CHUNK_TICKS,
+                                    spool_dir=spool_dir)
+
+    @property
+    def n(self) -> int:
+        """Ticks recorded so far."""
+        return self._stream.n
 
     def record(self, obs, truth, q_goal, params: WeaverParams, *, operator_cmd=(0.0, 0.0, 0.0),
                on_terrain: bool = True) -> None:
         """One tick. ``operator_cmd``: twist sent (forward m/s, lateral m/s, yaw rad/s); ``on_terrain``:
         body centre on the terrain's surface extent (always True for an unbounded terrain)."""
-        i, d = self.n, self._data
+        i, d = self._stream.slot, self._stream.buffers
+        if self.n >= self._stream.capacity:
+            raise IndexError(f"series full ({self._stream.capacity} ticks)")
         d["t_s"][i] = truth.t_s
         d["body_pos_m"][i], d["body_vel_mps"][i] = truth.body_pos_m, truth.body_vel_mps
         d["body_rpy_rad"][i], d["body_rate_rad_s"][i] = truth.body_rpy_rad, truth.body_rate_rad_s
@@ -92,10 +106,11 @@ class SeriesRecorder:
         d["servo_power_w"][i] = truth.servo_power_w
         d["foot_sliding"][i], d["foot_friction"][i] = truth.foot_sliding, truth.foot_friction
         d["operator_cmd"][i], d["on_terrain"][i] = operator_cmd, on_terrain
-        self.n += 1
+        self._stream.commit()
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {k: v[: self.n].copy() for k, v in self._data.items()}
+        """The recorded ticks per key (copy-on-write maps of the spool); ends recording."""
+        return self._stream.arrays()
 
 
 def start_pose(scenario: Scenario, rng: np.random.Generator) -> tuple[float, float, float]:
@@ -235,7 +250,18 @@ def run_scenario(scenario: Scenario, *, gui: bool = False, params: WeaverParams 
         robot.close()
     series = rec.arrays()
     metrics = _metrics(series, status, params, heading)
-    return RunResult(scenario, status, series, metrics, segments, time.perf_counter() - wall0, message)
+    return RunResult(scenario, status, series, metrics, segments, time.perf_counter() - wall0, message,
+                     peak_rss_mib())
+
+
+def peak_rss_mib() -> float:
+    """This process's peak resident set size so far (MiB, ``getrusage``); 0.0 where unavailable."""
+    try:
+        import resource
+    except ImportError:  # not POSIX
+        return 0.0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 2**10  # bytes on macOS, KiB on Linux
 
 
 def _loop(robot, controller, scenario, rec, monitor, n_ticks, params, on_tick, frame_hook) -> tuple[str, str]:

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from weaver_sandbox.core.robot import JOINT_NAMES
-from weaver_sandbox.io.results import atomic_write_json, atomic_write_text, series_to_csv, staged_directory
+from weaver_sandbox.io.results import atomic_write_json, atomic_write_text, staged_directory, write_series_csv
 
 if TYPE_CHECKING:  # the runner (pydantic, kinematics) loads only when a run is made
     from weaver_sandbox.studies.runner import RunResult
@@ -54,8 +54,9 @@ def save_run(result: RunResult, out_dir: str | Path, *, plots: bool = True) -> P
 
     with staged_directory(out_dir) as stage:
         atomic_write_text(stage / "scenario.yaml", result.scenario.to_yaml())
-        atomic_write_text(stage / "series.csv", series_to_csv(result.series, list(JOINT_NAMES)))
-        metrics = ordered_metrics(result.metrics) | {"wall_time_s": result.wall_time_s}
+        write_series_csv(stage / "series.csv", result.series, list(JOINT_NAMES))
+        metrics = ordered_metrics(result.metrics) | {"wall_time_s": result.wall_time_s,
+                                                     "peak_rss_mib": result.peak_rss_mib}
         if result.message:
             metrics["message"] = result.message
         if result.segments and len(result.series["t_s"]) >= 2:

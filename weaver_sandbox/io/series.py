@@ -1,0 +1,116 @@
+"""A run's time series streamed to disk through a fixed-size buffer, read back memory-mapped.
+
+:class:`SeriesStream` holds ``chunk_ticks`` rows per key in memory; a full buffer is appended to one
+spool file per key (anonymous temporary files: unlinked at creation, so nothing is left behind
+even after a SIGKILL). :meth:`SeriesStream.arrays` maps the spool files as copy-on-write
+``np.memmap`` arrays of shape (n, ...): consumers index, slice and reduce them like ordinary arrays,
+and the operating system pages them in and out, so a run's memory no longer grows with its length.
+:func:`csv_chunks` renders a series as CSV text a block of rows at a time, byte-identical to
+formatting all rows at once.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+from collections.abc import Iterator, Mapping
+
+import numpy as np
+
+#: Rows kept in memory per key before they are appended to the spool (256 ticks: ~0.45 MB for the
+#: runner's 21 keys, 6.7 s of simulated time at the default 38 Hz control rate).
+CHUNK_TICKS = 256
+#: Rows per block of CSV text (~1 MB of text for the runner's 437 columns).
+CSV_CHUNK_ROWS = 256
+
+
+class SeriesStream:
+    """Per-tick rows of fixed shapes (``shapes[key]``, dtype ``dtypes[key]``) for up to ``capacity``
+    ticks, buffered ``chunk_ticks`` at a time and appended to spool files in ``spool_dir`` (default:
+    the temporary folder, ``TMPDIR``).
+
+    Write a tick into ``row()[key]`` (views of the buffer's current row), then :meth:`commit`.
+    """
+
+    def __init__(self, shapes: Mapping[str, tuple[int, ...]], dtypes: Mapping[str, type], capacity: int, *,
+                 chunk_ticks: int = CHUNK_TICKS, spool_dir: str | os.PathLike | None = None) -> None:
+        if chunk_ticks < 1 or capacity < 0:
+            raise ValueError(f"chunk_ticks must be >= 1 and capacity >= 0 (got {chunk_ticks}, {capacity})")
+        self.shapes = {k: tuple(s) for k, s in shapes.items()}
+        self.dtypes = {k: np.dtype(dtypes[k]) for k in shapes}
+        self.capacity = capacity
+        self._rows = max(1, min(chunk_ticks, capacity))
+        self._buf = {k: np.zeros((self._rows, *s), dtype=self.dtypes[k]) for k, s in self.shapes.items()}
+        self._spool = {k: tempfile.TemporaryFile(dir=spool_dir) for k in self.shapes}
+        self._fill = 0
+        self.n = 0
+        self._arrays: dict[str, np.ndarray] | None = None
+
+    @property
+    def buffers(self) -> dict[str, np.ndarray]:
+        """The in-memory buffers, (chunk_ticks, ...) per key; row :attr:`slot` is the one being written."""
+        return self._buf
+
+    @property
+    def slot(self) -> int:
+        """Index of the buffer row the next tick goes to."""
+        return self._fill
+
+    def commit(self) -> None:
+        """Close the current row (ticks beyond ``capacity`` raise IndexError, as an array would)."""
+        if self._arrays is not None:
+            raise RuntimeError("series already read back; no more ticks can be recorded")
+        if self.n >= self.capacity:
+            raise IndexError(f"series full ({self.capacity} ticks)")
+        self._fill += 1
+        self.n += 1
+        if self._fill == self._rows:
+            self._flush()
+
+    def _flush(self) -> None:
+        for k, buf in self._buf.items():
+            self._spool[k].write(buf[: self._fill].tobytes())
+        self._fill = 0
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every key as an (n, ...) array (copy-on-write memory map of its spool; writes stay private).
+        The first call ends recording; later calls return the same arrays."""
+        if self._arrays is None:
+            self._flush()
+            self._arrays = {k: self._map(k) for k in self.shapes}
+            for f in self._spool.values():
+                f.close()  # the maps keep the (unlinked) files alive
+            self._buf = {}
+        return dict(self._arrays)
+
+    def _map(self, key: str) -> np.ndarray:
+        shape = (self.n, *self.shapes[key])
+        f = self._spool[key]
+        f.flush()
+        if self.n == 0 or self.dtypes[key].itemsize * int(np.prod(shape)) == 0:
+            return np.zeros(shape, dtype=self.dtypes[key])
+        return np.memmap(f, dtype=self.dtypes[key], mode="c", shape=shape)
+
+
+def csv_chunks(columns: Mapping[str, np.ndarray], rows_per_chunk: int = CSV_CHUNK_ROWS) -> Iterator[bytes]:
+    """UTF-8 CSV text of named 1-D columns (equal lengths): the header, then blocks of
+    ``rows_per_chunk`` rows; every value as ``repr(float(v))``, lines ending in ``\\n``."""
+    names = list(columns)
+    n = len(next(iter(columns.values()))) if names else 0
+    yield _csv_text([names])
+    for start in range(0, n, rows_per_chunk):
+        block = np.column_stack([np.asarray(columns[c][start:start + rows_per_chunk], dtype=float) for c in names])
+        yield _csv_text([repr(float(v)) for v in row] for row in block)
+
+
+def _csv_text(rows) -> bytes:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerows(rows)
+    return buf.getvalue().encode("utf-8")
+
+
+def spool_bytes_per_tick(shapes: Mapping[str, tuple[int, ...]], dtypes: Mapping[str, type]) -> int:
+    """Bytes one tick adds to the spool (disk, not memory)."""
+    return sum(np.dtype(dtypes[k]).itemsize * int(np.prod(s)) for k, s in shapes.items())
