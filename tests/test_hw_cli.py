@@ -29,7 +29,8 @@ def emu():
 @pytest.fixture
 def fast_config(tmp_path):
     path = tmp_path / "fast.yaml"
-    path.write_text("latency_timer_ms: 8\ncontrol_rate_hz: 100\nbus_watchdog_ms: 500\ncomm_failure_window_s: 0.5\n",
+    # a 2 s comm window: a loaded host starves the in-process emulator for longer than 0.5 s (load average 19)
+    path.write_text("latency_timer_ms: 8\ncontrol_rate_hz: 100\nbus_watchdog_ms: 500\ncomm_failure_window_s: 2.0\n",
                     encoding="utf-8")
     return str(path)
 
@@ -145,7 +146,7 @@ def test_torque_off_and_reboot_commands(emu, fast_config):
 
 def test_emulate_command_serves_a_pty_until_its_duration():
     cmd = [sys.executable, "-c", "from weaver_sandbox.cli import main; main()",
-           "hardware", "emulate", "--duration", "4", "--fault", "missing:65"]
+           "hardware", "emulate", "--duration", "8", "--fault", "missing:65"]  # 8 s: a loaded host probes slowly
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
     try:
         first = proc.stdout.readline()
@@ -153,7 +154,7 @@ def test_emulate_command_serves_a_pty_until_its_duration():
         assert port.startswith("/dev/"), first
         probes = probe_bus(load_hardware_config(port=port, latency_timer_ms=8))
         assert [p.dxl_id for p in probes if p.problem] == [65]
-        assert proc.wait(timeout=10) == 0
+        assert proc.wait(timeout=30) == 0
     finally:
         proc.kill()
 

@@ -67,6 +67,8 @@ class BusPort(sdk.PortHandler):
         super().__init__(port_name)
         self.latency_timer_ms = latency_timer_ms
         self.read_poll_s = read_poll_s
+        #: Floor of every packet timeout (ms); raised by :meth:`Bus.patient` for start-up and shutdown.
+        self.min_timeout_ms = 0.0
 
     def setupPort(self, cflag_baud):  # noqa: N802 -- SDK name
         ok = super().setupPort(cflag_baud)
@@ -75,7 +77,8 @@ class BusPort(sdk.PortHandler):
 
     def setPacketTimeout(self, packet_length):  # noqa: N802 -- SDK name
         self.packet_start_time = self.getCurrentTime()
-        self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_timer_ms + 2.0
+        self.packet_timeout = max(self.tx_time_per_byte * packet_length + 2.0 * self.latency_timer_ms + 2.0,
+                                  self.min_timeout_ms)
 
 
 def open_port(name: str, baud_rate: int, latency_timer_ms: float, read_poll_s: float = 0.001) -> BusPort:
@@ -93,6 +96,11 @@ def open_port(name: str, baud_rate: int, latency_timer_ms: float, read_poll_s: f
 #: What pyserial raises when the device goes away mid-call (termios EIO, "device reports readiness to
 #: read but returned no data", a port closed under the SDK: ``None`` has no ``read``).
 _PORT_ERRORS = (OSError, serial.SerialException, termios.error, AttributeError)
+
+
+#: Packet timeout floor (ms) of :meth:`Bus.patient` exchanges: a healthy servo answers within a
+#: millisecond, so this costs time only for a servo that does not answer (4 attempts ~0.25 s).
+PATIENT_TIMEOUT_MS = 50.0
 
 
 class Bus:
@@ -120,14 +128,17 @@ class Bus:
             raise PortLost(f"serial port lost: {self.lost}") from None
 
     @contextmanager
-    def patient(self, retries: int):
-        """At least ``retries`` retries per exchange inside the block (start-up is not time-critical: a
-        loaded host or a slow emulator must not make a healthy servo look missing)."""
-        saved, self.retries = self.retries, max(self.retries, retries)
+    def patient(self, retries: int, min_timeout_ms: float = PATIENT_TIMEOUT_MS):
+        """At least ``retries`` retries per exchange inside the block, each waiting at least
+        ``min_timeout_ms`` for its status packet (start-up is not time-critical: a loaded host or a slow
+        emulator must not make a healthy servo look missing; more tries of a timeout the host misses
+        every time would not help)."""
+        saved = self.retries, self.port.min_timeout_ms
+        self.retries, self.port.min_timeout_ms = max(self.retries, retries), max(saved[1], min_timeout_ms)
         try:
             yield self
         finally:
-            self.retries = saved
+            self.retries, self.port.min_timeout_ms = saved
 
     def sync_write(self, addr: int, size: int, ids: list[int], values) -> bool:
         """One GroupSyncWrite of ``values`` (one per id), retried on TX failure."""
