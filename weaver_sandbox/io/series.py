@@ -75,7 +75,8 @@ class SeriesStream:
         self._fill = 0
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """Every key as an (n, ...) array (copy-on-write memory map of its spool; writes stay private).
+        """Every key as an (n, ...) ndarray (a view of a copy-on-write memory map of its spool; writes
+        stay private).
         The first call ends recording; later calls return the same arrays."""
         if self._arrays is None:
             self._flush()
@@ -91,7 +92,7 @@ class SeriesStream:
         f.flush()
         if self.n == 0 or self.dtypes[key].itemsize * int(np.prod(shape)) == 0:
             return np.zeros(shape, dtype=self.dtypes[key])
-        return np.memmap(f, dtype=self.dtypes[key], mode="c", shape=shape)
+        return np.memmap(f, dtype=self.dtypes[key], mode="c", shape=shape).view(np.ndarray)  # plain arrays
 
 
 def csv_chunks(columns: Mapping[str, np.ndarray], rows_per_chunk: int = CSV_CHUNK_ROWS) -> Iterator[bytes]:
