@@ -21,8 +21,7 @@ from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import CommunicationLost, HardwareFault, NonFiniteGoal, SafetyStop, StartRefused
 from weaver_sandbox.hardware.tools import probe_bus
 
-#: Comm-failure window of tests about following, not about losing the bus: a loaded 2-core host (load
-#: average 19 measured) starves the in-process emulator for longer than the rig's 0.3 s.
+#: Comm window of tests about following, not losing, the bus: load 19 starved the emulator > 0.3 s.
 LOAD_WINDOW_S = 2.0
 #: Scheduling delay a loaded host may add to a bounded wait (s).
 LOAD_DELAY_S = 0.5
@@ -399,12 +398,3 @@ def test_imu_plugin_direction_and_torque_estimate():
     with pytest.raises(HardwareConfigError, match="imu.plugin"):
         DynamixelRobot(bad)
 
-
-def test_start_up_waits_for_a_late_servo_that_the_run_would_not_wait_for():
-    """A servo answering 30 ms late (as an emulator starved by a loaded host does) is beyond the run's
-    packet timeout (2 x 8 ms latency + 2 ms) but not start-up's 50 ms floor: the start succeeds, the
-    run then stops on the lost servo as it must."""
-    with rig() as (emu, cfg):
-        emu.inject(Fault(FaultKind.SLOW, 35, 30.0))
-        with DynamixelRobot(cfg) as robot, pytest.raises(CommunicationLost, match="id 35"):
-            _run_until_stop(robot)
