@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from weaver_sandbox.core.robot import JOINT_NAMES, WEAVER
+from weaver_sandbox.io import series
 from weaver_sandbox.io.results import flatten_series, series_to_csv, write_series_csv
 from weaver_sandbox.io.series import SeriesStream, csv_chunks
 from weaver_sandbox.studies.runner import SeriesRecorder
@@ -29,8 +30,10 @@ def _fill(stream, n, rng):
     return ref
 
 
+@pytest.mark.parametrize("mapped", [False, True], ids=["in_memory", "mapped"])
 @pytest.mark.parametrize("n", [0, 1, 4, 5, 6, 23])
-def test_read_back_equals_what_was_recorded_across_chunk_boundaries(n):
+def test_read_back_equals_what_was_recorded_across_chunk_boundaries(n, mapped, monkeypatch):
+    monkeypatch.setattr(series, "MAP_ABOVE_BYTES", -1 if mapped else 2**30)
     stream = SeriesStream(SHAPES, DTYPES, capacity=30, chunk_ticks=5)
     ref = _fill(stream, n, np.random.default_rng(n))
     out = stream.arrays()
@@ -40,7 +43,9 @@ def test_read_back_equals_what_was_recorded_across_chunk_boundaries(n):
     assert stream.arrays()["q"] is out["q"]  # one read-back, the same arrays
 
 
-def test_read_back_is_writable_privately_and_recording_ends():
+@pytest.mark.parametrize("mapped", [False, True], ids=["in_memory", "mapped"])
+def test_read_back_is_writable_privately_and_recording_ends(mapped, monkeypatch):
+    monkeypatch.setattr(series, "MAP_ABOVE_BYTES", -1 if mapped else 2**30)
     stream = SeriesStream(SHAPES, DTYPES, capacity=10, chunk_ticks=3)
     _fill(stream, 7, np.random.default_rng(0))
     q = stream.arrays()["q"]
@@ -58,6 +63,7 @@ def test_capacity_is_enforced():
 
 
 def _peak_bytes(n):
+    """Peak traced allocation while recording ``n`` ticks of (6, 5) floats and mapping them back."""
     tracemalloc.start()
     stream = SeriesStream({"q": (6, 5)}, {"q": float}, capacity=n, chunk_ticks=64)
     row = np.ones((6, 5))
@@ -70,7 +76,8 @@ def _peak_bytes(n):
     return peak
 
 
-def test_memory_while_recording_does_not_grow_with_the_ticks():
+def test_memory_while_recording_does_not_grow_with_the_ticks(monkeypatch):
+    monkeypatch.setattr(series, "MAP_ABOVE_BYTES", 100_000)  # 20000 ticks are mapped, 500 read back
     small, large = _peak_bytes(500), _peak_bytes(20_000)  # 20000 ticks would be 4.8 MB in memory
     assert large < small + 200_000, (small, large)
 

@@ -1,10 +1,11 @@
-"""A run's time series streamed to disk through a fixed-size buffer, read back memory-mapped.
+"""A run's time series streamed to disk through a fixed-size buffer, read back (memory-mapped if long).
 
 :class:`SeriesStream` holds ``chunk_ticks`` rows per key in memory; a full buffer is appended to one
 spool file per key (anonymous temporary files: unlinked at creation, so nothing is left behind
-even after a SIGKILL). :meth:`SeriesStream.arrays` maps the spool files as copy-on-write
-``np.memmap`` arrays of shape (n, ...): consumers index, slice and reduce them like ordinary arrays,
-and the operating system pages them in and out, so a run's memory no longer grows with its length.
+even after a SIGKILL). :meth:`SeriesStream.arrays` reads a small spool back into memory and maps a large one
+(above :data:`MAP_ABOVE_BYTES`) as copy-on-write ``np.memmap`` arrays of shape (n, ...) that the
+operating system pages in and out: consumers index, slice and reduce either like ordinary arrays, and
+a run's memory no longer grows with its length beyond that size.
 :func:`csv_chunks` renders a series as CSV text a block of rows at a time, byte-identical to
 formatting all rows at once.
 """
@@ -24,6 +25,11 @@ import numpy as np
 CHUNK_TICKS = 256
 #: Rows per block of CSV text (~1 MB of text for the runner's 437 columns).
 CSV_CHUNK_ROWS = 256
+#: Spools up to this size (bytes, all keys) are read back into memory; larger ones are memory-mapped.
+#: A map holds one file descriptor per key while its arrays live (CPython's mmap keeps a duplicate),
+#: so a process that keeps many ordinary runs' series (batches in one process) must not map them.
+#: 16 MiB: ~9600 ticks, 4.2 min of simulated time at 38 Hz.
+MAP_ABOVE_BYTES = 16 * 2**20
 
 
 class SeriesStream:
@@ -75,16 +81,24 @@ class SeriesStream:
         self._fill = 0
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """Every key as an (n, ...) ndarray (a view of a copy-on-write memory map of its spool; writes
-        stay private).
+        """Every key as an (n, ...) ndarray: read into memory up to :data:`MAP_ABOVE_BYTES`, else a view
+        of a copy-on-write memory map of its spool (writes stay private).
         The first call ends recording; later calls return the same arrays."""
         if self._arrays is None:
             self._flush()
-            self._arrays = {k: self._map(k) for k in self.shapes}
+            mapped = self.n * spool_bytes_per_tick(self.shapes, self.dtypes) > MAP_ABOVE_BYTES
+            self._arrays = {k: self._map(k) if mapped else self._load(k) for k in self.shapes}
             for f in self._spool.values():
                 f.close()  # the maps keep the (unlinked) files alive
             self._buf = {}
         return dict(self._arrays)
+
+    def _load(self, key: str) -> np.ndarray:
+        f = self._spool[key]
+        f.flush()
+        f.seek(0)
+        data = np.fromfile(f, dtype=self.dtypes[key], count=self.n * int(np.prod(self.shapes[key])))
+        return data.reshape((self.n, *self.shapes[key]))
 
     def _map(self, key: str) -> np.ndarray:
         shape = (self.n, *self.shapes[key])
