@@ -11,7 +11,7 @@ from weaver_sandbox.hardware.safety import CommunicationLost
 
 def test_start_up_waits_for_a_late_servo_that_the_run_would_not_wait_for():
     """A servo answering 30 ms late (as an emulator starved by a loaded host does) is beyond the run's
-    packet timeout (2 x 8 ms latency + 2 ms) but not start-up's 50 ms floor: the start succeeds, the
+    packet timeout (2 x 8 ms latency + 2 ms) but not start-up's 100 ms floor: the start succeeds, the
     run then stops on the lost servo as it must."""
     with rig() as (emu, cfg):
         emu.inject(Fault(FaultKind.SLOW, 35, 30.0))
