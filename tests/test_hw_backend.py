@@ -85,7 +85,7 @@ def test_sine_goals_are_followed_for_hundreds_of_ticks():
 
 
 def test_tick_rate_is_measured_and_held():
-    with rig(control_rate_hz=50.0) as (emu, cfg), DynamixelRobot(cfg) as robot:
+    with rig(control_rate_hz=50.0, comm_failure_window_s=LOAD_WINDOW_S) as (emu, cfg), DynamixelRobot(cfg) as robot:
         result = run_loop(robot, StanceRamp(robot.read().q_rad, 1.0), duration_s=np.inf, max_ticks=60)
         stats = robot.tick_stats()
     assert stats.ticks == 60 == len(result.t_s)
