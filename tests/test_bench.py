@@ -49,6 +49,7 @@ def test_bench_json_has_the_documented_keys_and_consistent_numbers():
 
 
 def test_a_second_profile_is_one_entry_and_is_timed_side_by_side(monkeypatch):
+    monkeypatch.setattr(bm, "PROFILES", {"reference": {}})
     monkeypatch.setitem(bm.PROFILES, "half_rate", {"sim.physics_rate_hz": "570"})
     res = CliRunner().invoke(main, ["bench", "--seconds", "1", "--repeats", "1", "--json"])
     assert res.exit_code == 0, res.output
