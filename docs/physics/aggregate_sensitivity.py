@@ -1,4 +1,4 @@
-"""Aggregate the sensitivity sweeps (scenarios/sweeps/sensitivity_*.yaml) into the paper's conclusions.
+"""Aggregate the sensitivity sweeps (sweeps/sensitivity_*.yaml) into the paper's conclusions.
 
 Usage: python docs/physics/aggregate_sensitivity.py SWEEPS_DIR  (SWEEPS_DIR/<name>/sweep.csv, one folder
 per sweep, as ``weaver sweep --out SWEEPS_DIR/<name>`` writes them). Writes sensitivity.json and

@@ -2,11 +2,11 @@
 # 3 x 3 grid over the plausible ranges (docs/parameters.md) of foot friction (mu_s and mu_k of every
 # rubber pair, via terrain.friction) +-20 % and the gearbox friction budget +-30 % (bam gives no
 # confidence interval; +-30 % is the judgement range), nominal in the middle. Thermal constants:
-# sensitivity_thermal.yaml (they act over minutes, not in these short runs). docs/physics/sensitivity.md. Flat carpet, position control, 10 s.
-name: sensitivity_flat_position
-description: "Flat carpet, position control, 10 s."
-base: ../../scenarios/flat.yaml
-set: [duration_s=10, controller.leg=position, controller.inclination=false]
+# sensitivity_thermal.yaml (they act over minutes, not in these short runs). docs/physics/sensitivity.md. Flat carpet, impedance + inclination control, 10 s.
+name: sensitivity_flat_impedance
+description: "Flat carpet, impedance + inclination control, 10 s."
+base: flat
+set: [duration_s=10, controller.leg=impedance, controller.inclination=true]
 grid:
   terrain.friction: [0.8, 1.0, 1.2]
   sim.uncertainty.gear_friction_scale: [0.7, 1.0, 1.3]

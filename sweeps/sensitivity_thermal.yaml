@@ -5,7 +5,7 @@
 # docs/physics/sensitivity.md.
 name: sensitivity_thermal
 description: "Position control walking up 40 deg for 30 s, thermal resistances and capacities at +-30 %."
-base: ../../scenarios/incline_walk.yaml
+base: incline_walk
 set: [duration_s=30, controller.leg=position, controller.inclination=false]
 grid:
   terrain.angle_deg: [40]

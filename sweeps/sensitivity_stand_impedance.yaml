@@ -5,7 +5,7 @@
 # sensitivity_thermal.yaml (they act over minutes, not in these short runs). docs/physics/sensitivity.md. Standing on a plane incline at 40/50 deg, impedance + inclination control, 5 s.
 name: sensitivity_stand_impedance
 description: "Standing on a plane incline at 40/50 deg, impedance + inclination control, 5 s."
-base: ../../scenarios/incline_static.yaml
+base: incline_static
 set: [duration_s=5, controller.leg=impedance, controller.inclination=true]
 grid:
   terrain.angle_deg: [40, 50]

@@ -2,11 +2,11 @@
 # 3 x 3 grid over the plausible ranges (docs/parameters.md) of foot friction (mu_s and mu_k of every
 # rubber pair, via terrain.friction) +-20 % and the gearbox friction budget +-30 % (bam gives no
 # confidence interval; +-30 % is the judgement range), nominal in the middle. Thermal constants:
-# sensitivity_thermal.yaml (they act over minutes, not in these short runs). docs/physics/sensitivity.md. Walking up a plane incline at 20/30/40 deg, impedance + inclination control, 8 s.
-name: sensitivity_walk_impedance
-description: "Walking up a plane incline at 20/30/40 deg, impedance + inclination control, 8 s."
-base: ../../scenarios/incline_walk.yaml
-set: [duration_s=8, controller.leg=impedance, controller.inclination=true]
+# sensitivity_thermal.yaml (they act over minutes, not in these short runs). docs/physics/sensitivity.md. Walking up a plane incline at 20/30/40 deg, position control, 8 s.
+name: sensitivity_walk_position
+description: "Walking up a plane incline at 20/30/40 deg, position control, 8 s."
+base: incline_walk
+set: [duration_s=8, controller.leg=position, controller.inclination=false]
 grid:
   terrain.angle_deg: [20, 30, 40]
   terrain.friction: [0.8, 1.0, 1.2]
