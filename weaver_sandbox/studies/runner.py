@@ -69,6 +69,8 @@ class SeriesRecorder:
         "foot_sliding": (N_LEGS,), "foot_friction": (N_LEGS,),
     }
     BOOL = ("contact", "on_terrain", "foot_sliding")
+    #: Scalar controller telemetry recorded as a column once the controller reports it (none does by default).
+    TELEMETRY = ("c_virt_n_per_m", "ra_sched_m")
 
     def __init__(self, n: int):
         self._data = {k: np.zeros((n, *s), dtype=bool if k in self.BOOL else float) for k, s in self.SHAPES.items()}
@@ -93,6 +95,13 @@ class SeriesRecorder:
         d["foot_sliding"][i], d["foot_friction"][i] = truth.foot_sliding, truth.foot_friction
         d["operator_cmd"][i], d["on_terrain"][i] = operator_cmd, on_terrain
         self.n += 1
+
+    def record_telemetry(self, telemetry) -> None:
+        """The :attr:`TELEMETRY` entries of the last recorded tick's controller telemetry (a mapping)."""
+        for key in self.TELEMETRY:
+            if key in telemetry:
+                column = self._data.setdefault(key, np.full(len(self._data["t_s"]), np.nan))
+                column[self.n - 1] = float(telemetry[key])
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: v[: self.n].copy() for k, v in self._data.items()}
@@ -258,6 +267,7 @@ def _loop(robot, controller, scenario, rec, monitor, n_ticks, params, on_tick, f
             return DIVERGED, f"{type(exc).__name__}: {exc}"
         on, beside = bounds.flags(truth.body_pos_m)
         rec.record(obs, truth, q_goal, params, operator_cmd=command.last, on_terrain=on)
+        rec.record_telemetry(controller.telemetry() if hasattr(controller, "telemetry") else {})
         if frame_hook is not None:
             frame_hook(robot, i)
         if on_tick is not None:

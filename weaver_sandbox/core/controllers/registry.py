@@ -38,6 +38,7 @@ REGISTRY = PluginRegistry(
     {
         "position": "weaver_sandbox.core.controllers.position:PositionLegController",
         "impedance": "weaver_sandbox.core.controllers.impedance:ImpedanceLegController",
+        "adaptive_impedance": "weaver_sandbox.core.controllers.adaptive_impedance:AdaptiveImpedanceLegController",
         "none": "weaver_sandbox.core.controllers.posture:BodyFixedPosture",
         "inclination": "weaver_sandbox.core.controllers.inclination:InclinationPosture",
     },
