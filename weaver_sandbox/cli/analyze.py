@@ -10,6 +10,12 @@ impedance controller's. The contact loop includes the force-sensing chain
 (:mod:`weaver_sandbox.core.analysis.sensing`: --read-delay-ticks, --friction-scale, --p-gain,
 --ground-stiffness) and the report names the time scale that chain allows.
 
+With ``--controller NAME`` (a leg plug-in, e.g. ``adaptive_impedance``; ``--param KEY=VALUE`` sets its
+parameters) the impedance comes from the plug-in: every stiffness its schedule can reach is analysed
+(:mod:`weaver_sandbox.core.analysis.schedule`; ``schedule.csv``, ``schedule.png``, the table on stdout) and
+the full report is that of the least-margin one. A schedule that leaves the stable region (gain margin
+below the minimum of 2 at any reachable stiffness) is refused with one line, exit 2.
+
 ``weaver analyze bridge`` checks the analysis against the simulator (:mod:`weaver_sandbox.studies.bridge`):
 the standing robot of ``scenarios/impedance_bench.yaml`` gets a payload load step and ``--out``
 receives ``bridge.png`` (simulated deflection over the analytic prediction), ``bridge.json`` (the
@@ -126,6 +132,56 @@ def _sensing_chain(read_delay_ticks, friction_scale, p_gain, ground_stiffness):
                         ground_stiffness_n_m=math.inf if ground_stiffness is None else ground_stiffness)
 
 
+def _parse_params(items) -> dict:
+    """``KEY=VALUE`` strings -> {key: YAML-parsed value}; a malformed one is a UserInputError."""
+    import yaml
+
+    out = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise UserInputError(f"--param {item!r}: write KEY=VALUE, e.g. --param c_soft_n_per_m=1044")
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
+def plugin_models(controller: str, items) -> list:
+    """The ImpedanceModel(s) leg plug-in ``controller`` can run with ``--param`` items: every stiffness
+    of its schedule (Params with ``reachable_stiffness_n_per_m`` and ``model(c)``) or its one ``model()``."""
+    from weaver_sandbox.core.controllers import registry
+    from weaver_sandbox.core.controllers.params import parse_params
+
+    try:
+        cls = registry.load(controller)
+        if cls.kind != "leg":
+            raise ValueError(f"controller plug-in {controller!r} is a {cls.kind} plug-in, not a leg plug-in")
+        p = parse_params(cls.Params, _parse_params(items), owner=f"controller plug-in {controller!r}")
+    except (ValueError, ImportError) as exc:
+        raise UserInputError(str(exc)) from None
+    if hasattr(p, "reachable_stiffness_n_per_m"):
+        return [p.model(float(c)) for c in p.reachable_stiffness_n_per_m()]
+    if hasattr(p, "model"):
+        return [p.model()]
+    raise UserInputError(f"--controller {controller}: its parameters describe no impedance to analyse")
+
+
+def analyse_schedule(models, rate, chain, stage):
+    """Analyse every reachable impedance, refuse an unstable schedule, write schedule.csv/png into ``stage``;
+    returns (the least-margin model, the text lines)."""
+    from weaver_sandbox.core.analysis import schedule
+    from weaver_sandbox.io.results import atomic_write_text
+
+    points = schedule.schedule_points(models, rate, chain)
+    try:
+        schedule.check_schedule(points)
+    except ValueError as exc:
+        raise UserInputError(str(exc)) from None
+    atomic_write_text(stage / "schedule.csv", schedule.schedule_csv(points))
+    _save_fig(schedule.schedule_figure(points, models), stage / "schedule.png")
+    worst = min(range(len(points)), key=lambda i: points[i].gain_margin)
+    return models[worst], schedule.schedule_lines(points)
+
+
 @analyze.command("impedance")
 @click.option("--stiffness", type=float, default=None, help="Virtual stiffness c in N/m [paper: 1044].")
 @click.option("--omega0", type=float, default=None, help="Natural frequency of eq. 20 in 1/s [paper: 0.89].")
@@ -145,27 +201,40 @@ def _sensing_chain(read_delay_ticks, friction_scale, p_gain, ground_stiffness):
 @click.option("--delay-ticks", type=int, default=2, show_default=True,
               help="Analyse force-estimation delays of 0..N control ticks.")
 @click.option("--grid", is_flag=True, help="Also tabulate and map a grid of omega0 and D.")
+@click.option("--controller", default=None, help="Analyse a leg plug-in's impedance, every stiffness its schedule "
+              "reaches (e.g. adaptive_impedance); replaces --stiffness/--omega0/--damping/--mass/--time-scale.")
+@click.option("--param", "params", multiple=True, metavar="KEY=VALUE",
+              help="A parameter of --controller's plug-in, e.g. --param c_soft_n_per_m=800 (repeatable).")
 @out_folder_option(dest="out", required=True, help="Output folder (new, empty or an earlier result with --overwrite).")
 def impedance(stiffness, omega0, damping, mass, rate, time_scale, stride_hz, ground_stiffness, read_delay_ticks,
-              friction_scale, p_gain, delay_ticks, grid, out):
+              friction_scale, p_gain, delay_ticks, grid, controller, params, out):
     """Bode plot, step response, pole-zero map and figures of the virtual impedance (eq. 20)."""
     from weaver_sandbox.core.analysis import figures, summary
     from weaver_sandbox.io.results import atomic_write_json, staged_directory
 
-    imp = resolve_impedance(stiffness, omega0, damping, mass, time_scale)
+    if controller is None and params:
+        raise UserInputError("--param needs --controller")
+    if controller is not None and any(v is not None for v in (stiffness, omega0, damping, mass)):
+        raise UserInputError("--controller takes the impedance from the plug-in: drop --stiffness/--omega0/"
+                             "--damping/--mass (use --param)")
+    models = plugin_models(controller, params) if controller else None
+    imp = models[0] if models else resolve_impedance(stiffness, omega0, damping, mass, time_scale)
     _check_number("--rate", rate, unit="Hz")
     _check_number("--stride-hz", stride_hz, unit="Hz")
     chain = _sensing_chain(read_delay_ticks, friction_scale, p_gain, ground_stiffness)
     if not 0 <= delay_ticks <= MAX_DELAY_TICKS:
         raise UserInputError(f"--delay-ticks must be between 0 and {MAX_DELAY_TICKS}, got {delay_ticks}")
-    report = summary.analyse(imp, rate_hz=rate, stride_hz=stride_hz, max_delay_ticks=delay_ticks, chain=chain)
     with staged_directory(out) as stage:
+        lines = []
+        if models:
+            imp, lines = analyse_schedule(models, rate, chain, stage)
+        report = summary.analyse(imp, rate_hz=rate, stride_hz=stride_hz, max_delay_ticks=delay_ticks, chain=chain)
         for name in ("bode", "step", "pzmap", "delay", "sensing"):
             _save_fig(getattr(figures, f"{name}_figure")(imp, report), stage / f"{name}.png")
         if grid:
             write_grid(stage, imp, report)
         atomic_write_json(stage / "impedance.json", report)
-    for line in summary.summary_lines(report):
+    for line in [*lines, *summary.summary_lines(report)]:
         click.echo(line)
     click.echo(f"wrote {out}")
 
