@@ -1,0 +1,169 @@
+"""Tutorial 10 -- designing an adaptive impedance: from the contact-loop analysis to the comparison.
+
+The paper ends with its limitation: "a high stiffness setting is desirable for flat hard terrain while
+a low stiffness is desirable for uneven or soft terrain", and it already estimates the roughness R_a
+from the foot tips (fig. 12). The ``adaptive_impedance`` leg plug-in schedules c_virt from that R_a
+and the estimated inclination (weaver_sandbox/core/controllers/adaptive_impedance.py).
+
+What you learn:
+  1. the schedule's stability before any robot moves: the contact loop's gain margin (sensing chain
+     included) at every stiffness the schedule can reach, and a schedule `weaver analyze impedance`
+     refuses (one line, exit code 2) because its soft end leaves the stable region;
+  2. what the schedule sees: one run from the testbed's flat pad into segment A, c_virt and R_a over x;
+  3. the comparison: position, fixed impedance and adaptive impedance (both with inclination control)
+     on flat, slope_20 and testbed with `weaver compare`, CoT per testbed segment, and the schedule
+     along the testbed beside R_a like fig. 12.
+
+Run:  python tutorials/10_adaptive_impedance.py --out results/tutorial_10          (reduced scope, ~30 s)
+      python tutorials/10_adaptive_impedance.py --out results/tutorial_10 --full   (5 runs, full length: hours)
+      python tutorials/10_adaptive_impedance.py --out DIR --from COMPARE_DIR         (figures of an earlier compare)
+The comparison from a shell, in the repository root:
+      weaver compare flat slope_20 testbed --runs 5 --out results/adaptive \\
+          --controllers position,impedance+inclination,adaptive_impedance+inclination
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless: draw into files, never open a window
+import numpy as np  # noqa: E402
+from click.testing import CliRunner  # noqa: E402
+
+from weaver_sandbox.cli import main as weaver_cli  # noqa: E402
+from weaver_sandbox.config.scenario import load_scenario  # noqa: E402
+from weaver_sandbox.core.analysis import schedule  # noqa: E402
+from weaver_sandbox.core.controllers import registry  # noqa: E402
+from weaver_sandbox.io.results import atomic_write_bytes  # noqa: E402
+from weaver_sandbox.io.schedule_plots import plot_stiffness_schedule, read_series_csv  # noqa: E402
+from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
+
+OUT_DIR = "results/tutorial_10"
+SETS = "position,impedance+inclination,adaptive_impedance+inclination"
+SCENARIOS = ("flat", "slope_20", "testbed")
+QUICK_RUNS, QUICK_DURATION_S = 1, 3.0
+ADAPTIVE = "adaptive_impedance + inclination"
+
+
+def analyse(out: Path):
+    """1. Every reachable stiffness on the contact loop; then a schedule the command refuses."""
+    params = registry.load("adaptive_impedance").Params()
+    models = [params.model(c) for c in params.reachable_stiffness_n_per_m()]
+    points = schedule.schedule_points(models, rate_hz=38.0)
+    for line in schedule.schedule_lines(points):
+        print(line)
+    # With omega0 and D held, m and b scale with c: the loop gain k_e / c falls as c rises, so the soft
+    # end is the critical one. The paper's 1044 N/m keeps the project's margin of 2; softer does not.
+    fig = schedule.schedule_figure(points, models)
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    atomic_write_bytes(out / "10_schedule_margins.png", buf.getvalue())
+    bad = CliRunner().invoke(weaver_cli, ["analyze", "impedance", "--controller", "adaptive_impedance",
+                                          "--param", "c_soft_n_per_m=600", "--out", str(out / "refused")])
+    print(f"weaver analyze impedance --controller adaptive_impedance --param c_soft_n_per_m=600 -> exit "
+          f"{bad.exit_code}: {bad.output.strip()}")
+
+
+def what_it_sees(out: Path):
+    """2. One run from the flat pad into segment A: the schedule softens as the front feet reach the blocks."""
+    p = registry.load("adaptive_impedance").Params()
+    sc = load_scenario("testbed", ["controller.leg=adaptive_impedance", "duration_s=7"])
+    r = run_scenario(sc)
+    s = r.series
+    x = s["body_pos_m"][:, 0]
+    soft = np.flatnonzero(s["c_virt_n_per_m"] < 0.5 * (p.c_soft_n_per_m + p.c_stiff_n_per_m))
+    where = f"x0 = {x[soft[0]]:.2f} m" if soft.size else "not within the run"
+    print(f"testbed, 7 s: {r.status}; c_virt from {s['c_virt_n_per_m'][0]:.0f} to {s['c_virt_n_per_m'][-1]:.0f} N/m, "
+          f"half-way at {where} (segment A starts at x0 = {r.segments['A'][0]:.2f} m; the front feet lead "
+          "the body centre by about 0.25 m)")
+    plot_stiffness_schedule({ADAPTIVE: [s]}, out / "10_schedule_first_steps.png",
+                            bin_edges_m=np.arange(-0.1, 1.0, 0.05), segments=r.segments,
+                            ra_thresholds_m=(p.ra_stiff_m, p.ra_soft_m),
+                            stiffness_bounds_n_per_m=(p.c_soft_n_per_m, p.c_stiff_n_per_m),
+                            title="adaptive impedance entering segment A")
+
+
+def compare(out: Path, full: bool) -> Path:
+    """3. `weaver compare` in this process through click's test runner (the shell command of the docstring)."""
+    folder = out / "compare"
+    args = ["compare", *SCENARIOS, "--controllers", SETS, "--out", str(folder), "--overwrite", "--workers", "2"]
+    args += ["--runs", "5"] if full else ["--runs", str(QUICK_RUNS), "--duration", str(QUICK_DURATION_S),
+                                          "--no-plots"]
+    print("weaver " + " ".join(args))
+    result = CliRunner().invoke(weaver_cli, args, catch_exceptions=False)
+    print(result.output[-4000:])
+    if result.exit_code != 0:
+        raise SystemExit(f"weaver compare failed with exit code {result.exit_code}")
+    return folder
+
+
+def _runs(folder: Path, scenario: str):
+    """{set label: [(metrics, run folder), ...]} of one scenario in a compare folder."""
+    out = {}
+    for d in sorted((folder / "runs" / scenario).glob("*/run*")):
+        m = json.loads((d / "metrics.json").read_text())
+        out.setdefault(d.parent.name, []).append((m, d))  # the set's folder name, e.g. impedance_inclination
+    return out
+
+
+def _stats(values) -> str:
+    v = np.array([float(x) for x in values if x is not None and x != "inf"])
+    n_inf = sum(1 for x in values if x == "inf")
+    text = f"{v.mean():.3g} +- {v.std(ddof=1) if v.size > 1 else 0.0:.2g}" if v.size else "-"
+    return text + (f" (+{n_inf} inf)" if n_inf else "")
+
+
+def report(folder: Path, out: Path):
+    """CoT ratios on flat, traversals, S_i and CoT per segment on the testbed, and the fig.-12-like plot."""
+    data = json.loads((folder / "comparison.json").read_text())
+    for sc, by_label in data["summary"].items():
+        for label, s in by_label.items():
+            print(f"{sc:>9} {label:>34}: CoT {_stats([s['metrics']['cot']['mean']])} "
+                  f"(mean +- std {s['metrics']['cot']['mean']} +- {s['metrics']['cot']['std']}), "
+                  f"statuses {s['statuses']}")
+    print(json.dumps(data.get("variance_reduction_pct", {}).get("testbed", {}), indent=1)[:1500])
+    runs = _runs(folder, "testbed")
+    for label, items in runs.items():
+        segs = sorted({k for m, _ in items for k in m.get("segments", {})})
+        per = {k: _stats([m["segments"][k]["cot"] for m, _ in items if k in m.get("segments", {})]) for k in segs}
+        print(f"testbed {label}: CoT per segment {per}")
+    if runs:
+        groups = {label: [read_series_csv(d / "series.csv") for _, d in items] for label, items in runs.items()}
+        segments = {k: tuple(v) for k, v in json.loads((folder / "comparison.json").read_text()).get(
+            "segments", {}).get("testbed", {}).items()} or None
+        p = registry.load("adaptive_impedance").Params()
+        plot_stiffness_schedule(groups, out / "10_schedule_along_testbed.png", bin_edges_m=np.arange(0.0, 5.41, 0.1),
+                                segments=segments, ra_thresholds_m=(p.ra_stiff_m, p.ra_soft_m),
+                                stiffness_bounds_n_per_m=(p.c_soft_n_per_m, p.c_stiff_n_per_m))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+    parser.add_argument("--full", action="store_true", help="the 5-run, full-length comparison (hours)")
+    parser.add_argument("--from", dest="from_dir", default=None, help="only the report of an earlier compare folder")
+    a = parser.parse_args()
+    out = Path(a.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    if a.from_dir:
+        report(Path(a.from_dir), out)
+        return
+    analyse(out)
+    what_it_sees(out)
+    report(compare(out, a.full), out)
+    print(f"wrote {sorted(p.name for p in out.glob('10_*.png'))} to {out}")
+
+
+if __name__ == "__main__":
+    main()
+
+# EXERCISE
+# (a) Make the schedule stiffen as fast as it softens (--param-like: controller.leg_params.stiffen_rate_per_s=1.5
+#     with --set). Does it chatter between segments B and C? Count the switches (telemetry schedule_switches).
+# (b) Move ra_soft_m below the flat-ground noise floor of R_a (about 0.5 mm here): what happens on flat ground?
+# (c) Let the schedule also lower D on rough ground. Which line of `weaver analyze impedance` tells you whether
+#     that is safe?
