@@ -38,6 +38,7 @@ from weaver_sandbox.core.analysis import schedule  # noqa: E402
 from weaver_sandbox.core.controllers import registry  # noqa: E402
 from weaver_sandbox.io.results import atomic_write_bytes  # noqa: E402
 from weaver_sandbox.io.schedule_plots import plot_stiffness_schedule, read_series_csv  # noqa: E402
+from weaver_sandbox.sim.terrain.testbed import TestbedTerrain  # noqa: E402
 from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
 
 OUT_DIR = "results/tutorial_10"
@@ -110,7 +111,12 @@ def _runs(folder: Path, scenario: str):
     return out
 
 
+def _num(v, digits: int = 3) -> str:
+    return "-" if v is None else (v if isinstance(v, str) else f"{v:.{digits}g}")
+
+
 def _stats(values) -> str:
+    """Mean +- sample std of the finite values (a stuck run's "inf" counted apart)."""
     v = np.array([float(x) for x in values if x is not None and x != "inf"])
     n_inf = sum(1 for x in values if x == "inf")
     text = f"{v.mean():.3g} +- {v.std(ddof=1) if v.size > 1 else 0.0:.2g}" if v.size else "-"
@@ -122,10 +128,12 @@ def report(folder: Path, out: Path):
     data = json.loads((folder / "comparison.json").read_text())
     for sc, by_label in data["summary"].items():
         for label, s in by_label.items():
-            print(f"{sc:>9} {label:>34}: CoT {_stats([s['metrics']['cot']['mean']])} "
-                  f"(mean +- std {s['metrics']['cot']['mean']} +- {s['metrics']['cot']['std']}), "
-                  f"statuses {s['statuses']}")
-    print(json.dumps(data.get("variance_reduction_pct", {}).get("testbed", {}), indent=1)[:1500])
+            c = s["metrics"]["cot"]
+            print(f"{sc:>9}  {label:<34} CoT {_num(c['mean'])} +- {_num(c['std'], 2)}  runs {s['statuses']}")
+    for sc, by_label in data.get("variance_reduction_pct", {}).items():
+        for label, parts in by_label.items():
+            text = ", ".join(f"{part} {_num(v['s_roll_pct'])}/{_num(v['s_pitch_pct'])}" for part, v in parts.items())
+            print(f"S_roll/S_pitch (%) against {data['reference']}, {sc}, {label}: {text}")
     runs = _runs(folder, "testbed")
     for label, items in runs.items():
         segs = sorted({k for m, _ in items for k in m.get("segments", {})})
@@ -133,8 +141,8 @@ def report(folder: Path, out: Path):
         print(f"testbed {label}: CoT per segment {per}")
     if runs:
         groups = {label: [read_series_csv(d / "series.csv") for _, d in items] for label, items in runs.items()}
-        segments = {k: tuple(v) for k, v in json.loads((folder / "comparison.json").read_text()).get(
-            "segments", {}).get("testbed", {}).items()} or None
+        edges = TestbedTerrain.X_EDGES_M  # the testbed's segments A-D along x0 (m)
+        segments = dict(zip("ABCD", zip(edges[:-1], edges[1:], strict=True), strict=True))
         p = registry.load("adaptive_impedance").Params()
         plot_stiffness_schedule(groups, out / "10_schedule_along_testbed.png", bin_edges_m=np.arange(0.0, 5.41, 0.1),
                                 segments=segments, ra_thresholds_m=(p.ra_stiff_m, p.ra_soft_m),
@@ -162,8 +170,9 @@ if __name__ == "__main__":
     main()
 
 # EXERCISE
-# (a) Make the schedule stiffen as fast as it softens (--param-like: controller.leg_params.stiffen_rate_per_s=1.5
-#     with --set). Does it chatter between segments B and C? Count the switches (telemetry schedule_switches).
+# (a) Make the schedule stiffen as fast as it softens (weaver compare ... --set
+#     controller.leg_params.stiffen_rate_per_s=1.5). Does it chatter between segments B and C? Count the
+#     switches (the plug-in's telemetry schedule_switches, or the c_virt column of a run's series.csv).
 # (b) Move ra_soft_m below the flat-ground noise floor of R_a (about 0.5 mm here): what happens on flat ground?
 # (c) Let the schedule also lower D on rough ground. Which line of `weaver analyze impedance` tells you whether
 #     that is safe?
