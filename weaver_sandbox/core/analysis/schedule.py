@@ -118,6 +118,7 @@ def schedule_figure(points: Sequence[SchedulePoint], models: Sequence[ImpedanceM
     ax_m.loglog(c, [p.linear_margin for p in points], "s--", color="0.5", mfc="none", label="linear, read delay")
     ax_m.axhline(min_margin, color="tab:red", lw=1.0, label=f"minimum {min_margin:g}")
     ax_m.set(xlabel="c_virt (N/m)", ylabel="contact-loop gain margin (-)", title="gain margin over the schedule")
+    ax_m.set_ylim(bottom=min(min_margin, least_margin(points)) / 1.5)
     ax_m.legend(fontsize=8)
     horizon = max(max(response_horizon_s(m) for m in models) * 0.3, 1.0)
     t = np.linspace(0.0, horizon, 800)
