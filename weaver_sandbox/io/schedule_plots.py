@@ -67,10 +67,11 @@ def _cot_rows(runs, edges: np.ndarray) -> np.ndarray:
 def plot_stiffness_schedule(groups: Mapping[str, Sequence[Mapping[str, np.ndarray]]], path, *, bin_edges_m,
                             segments: Mapping[str, Sequence[float]] | None = None,
                             ra_thresholds_m: Sequence[float] = (), stiffness_bounds_n_per_m: Sequence[float] = (),
-                            title: str | None = None) -> Path:
+                            cot_clip: float = 5.0, title: str | None = None) -> Path:
     """c_virt (log, N/m), the schedule's R_a (mm) and CoT (-) along x0, each binned (``bin_edges_m``, m) and
     drawn as mean +- 1 std over runs; c_virt and R_a from the groups that record them, CoT of every group
-    (inf bins left out). Segments shaded, the R_a thresholds and stiffness bounds dashed."""
+    (inf bins left out; the axis ends at ``cot_clip`` x the largest group's median bin, so a stuck run's
+    spike does not flatten the rest). Segments shaded, the R_a thresholds and stiffness bounds dashed."""
     edges = np.asarray(bin_edges_m, dtype=float)
     centres = 0.5 * (edges[:-1] + edges[1:])
     fig = Figure(figsize=(11, 8), layout="constrained")
@@ -78,12 +79,15 @@ def plot_stiffness_schedule(groups: Mapping[str, Sequence[Mapping[str, np.ndarra
     for ax in (ax_c, ax_r, ax_t):
         _shade_segments(ax, segments)
         ax.grid(alpha=0.3)
+    medians = []
     for k, (label, runs) in enumerate(groups.items()):
         color = series_color(k)
         if all("c_virt_n_per_m" in r for r in runs):
             _band(ax_c, centres, _binned_rows(runs, "c_virt_n_per_m", edges), 1.0, color, label)
             _band(ax_r, centres, _binned_rows(runs, "ra_sched_m", edges), 1e3, color, label)
-        _band(ax_t, centres, _cot_rows(runs, edges), 1.0, color, label)
+        cot = _cot_rows(runs, edges)
+        _band(ax_t, centres, cot, 1.0, color, label)
+        medians.append(np.nanmedian(np.where(np.isfinite(cot), cot, np.nan)))
     for c in stiffness_bounds_n_per_m:
         ax_c.axhline(c, color="0.3", ls="--", lw=1)
     for ra in ra_thresholds_m:
@@ -91,8 +95,10 @@ def plot_stiffness_schedule(groups: Mapping[str, Sequence[Mapping[str, np.ndarra
     ax_c.set(yscale="log", ylabel="c_virt (N/m)", title=title or "Stiffness schedule along the testbed")
     ax_r.set(ylabel="R_a seen by the schedule (mm)")
     ax_r.set_ylim(bottom=0.0)
-    ax_t.set(ylabel="CoT (-)", xlabel="position along the testbed x0 (m)", xlim=(edges[0], edges[-1]))
-    ax_t.set_ylim(bottom=0.0)
+    top = cot_clip * float(np.nanmax(medians)) if medians and np.isfinite(np.nanmax(medians)) else None
+    ax_t.set(ylabel=f"CoT (-), clipped at {cot_clip:g} x median" if top else "CoT (-)",
+             xlabel="position along the testbed x0 (m)", xlim=(edges[0], edges[-1]))
+    ax_t.set_ylim(0.0, top)
     for ax in (ax_c, ax_t):
         ax.legend(fontsize="small", loc="upper left")
     return save_figure(fig, path)
