@@ -149,3 +149,22 @@ def test_recorder_keeps_telemetry_columns_only_when_reported():
     rec.record_telemetry({"c_virt_n_per_m": 5000.0, "other": 1.0})
     a = rec.arrays()
     assert a["c_virt_n_per_m"][1] == 5000.0 and math.isnan(a["c_virt_n_per_m"][0]) and "other" not in a
+
+
+def test_schedule_plot_from_a_written_series(tmp_path):
+    from weaver_sandbox.io.results import series_to_csv
+    from weaver_sandbox.io.schedule_plots import plot_stiffness_schedule, read_series_csv
+
+    n = 200
+    t = np.arange(n) * DT
+    x = 0.1 * t
+    series = {"t_s": t, "body_pos_m": np.c_[x, 0 * x, 0 * x + 0.15], "body_rpy_rad": np.zeros((n, 3)),
+              "servo_power_w": np.full(n, 70.0), "c_virt_n_per_m": np.geomspace(20000.0, 1044.0, n),
+              "ra_sched_m": np.linspace(0.0005, 0.01, n)}
+    (tmp_path / "series.csv").write_text(series_to_csv(series, ["coxa", "coxa_t", "femur", "tibia", "tarsus"]))
+    back = read_series_csv(tmp_path / "series.csv")
+    assert back["body_pos_m"].shape == (n, 3) and np.allclose(back["c_virt_n_per_m"], series["c_virt_n_per_m"])
+    png = plot_stiffness_schedule({"adaptive": [back], "same": [series]}, tmp_path / "s.png",
+                                  bin_edges_m=np.linspace(0.0, 0.6, 7), segments={"A": (0.2, 0.4)},
+                                  ra_thresholds_m=(0.001, 0.002), stiffness_bounds_n_per_m=(1044.0, 20000.0))
+    assert png.read_bytes()[:4] == b"\x89PNG"
