@@ -73,6 +73,8 @@ class SeriesRecorder:
         "foot_sliding": (N_LEGS,), "foot_friction": (N_LEGS,),
     }
     BOOL = ("contact", "on_terrain", "foot_sliding")
+    #: Scalar controller telemetry recorded as a column once the controller reports it (none does by default).
+    TELEMETRY = ("c_virt_n_per_m", "ra_sched_m")
 
     def __init__(self, n: int, *, spool_dir=None, chunk_ticks: int | None = None):
         from weaver_sandbox.io.series import CHUNK_TICKS, SeriesStream
@@ -107,6 +109,13 @@ class SeriesRecorder:
         d["foot_sliding"][i], d["foot_friction"][i] = truth.foot_sliding, truth.foot_friction
         d["operator_cmd"][i], d["on_terrain"][i] = operator_cmd, on_terrain
         self._stream.commit()
+
+    def record_telemetry(self, telemetry) -> None:
+        """The :attr:`TELEMETRY` entries of the last recorded tick's controller telemetry (a mapping)."""
+        for key in self.TELEMETRY:
+            if key in telemetry:
+                column = self._data.setdefault(key, np.full(len(self._data["t_s"]), np.nan))
+                column[self.n - 1] = float(telemetry[key])
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded ticks per key (copy-on-write maps of the spool); ends recording."""
@@ -288,6 +297,7 @@ def _loop(robot, controller, scenario, rec, monitor, n_ticks, params, on_tick, f
             return DIVERGED, f"{type(exc).__name__}: {exc}"
         on, beside = bounds.flags(truth.body_pos_m)
         rec.record(obs, truth, q_goal, params, operator_cmd=command.last, on_terrain=on)
+        rec.record_telemetry(controller.telemetry() if hasattr(controller, "telemetry") else {})
         if frame_hook is not None:
             frame_hook(robot, i)
         if on_tick is not None:
