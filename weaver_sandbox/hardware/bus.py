@@ -101,7 +101,7 @@ _PORT_ERRORS = (OSError, serial.SerialException, termios.error, AttributeError)
 #: Packet timeout floor (ms) of :meth:`Bus.patient` exchanges: a healthy servo answers within a
 #: millisecond, so this costs time only for a servo that does not answer (4 attempts ~0.45 s; a bus
 #: without power is refused after ~14 s). Start-ups refused with two CPU-bound processes on 2 cores:
-#: 16 % at 50 ms, 6 % at 100 ms, 2 % at 200 ms (docs/decisions/stream.md).
+#: 16 % at 50 ms, 6 % at 100 ms, 2 % at 200 ms (docs/decisions.md).
 PATIENT_TIMEOUT_MS = 100.0
 
 

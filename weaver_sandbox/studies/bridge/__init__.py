@@ -7,6 +7,6 @@
 * :mod:`.compare` -- sim vs analytic vs lumped model and the causes in numbers (JSON-ready, SI units);
 * :mod:`.text`, :mod:`.figure` -- the terminal summary and the plot.
 
-Why the bench is built so: docs/decisions/ctrl.md; what it shows under the identified gearbox
-friction (a step inside the friction margin is held): docs/decisions/bridge.md.
+Why the bench is built so: docs/decisions.md; what it shows under the identified gearbox
+friction (a step inside the friction margin is held): docs/decisions.md.
 """
