@@ -14,7 +14,6 @@ from weaver_sandbox.core.controllers.adaptive_impedance import SOFT, STIFF, Terr
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import feet_in_body, nominal_stance_q
 from weaver_sandbox.studies.experiments import parse_controller_set
-from weaver_sandbox.studies.runner import SeriesRecorder
 
 DT = 1.0 / 38.0
 
@@ -143,12 +142,15 @@ def test_cli_refuses_a_schedule_leaving_the_stable_region(tmp_path):
 
 
 def test_recorder_keeps_telemetry_columns_only_when_reported():
-    rec = SeriesRecorder(3)
-    assert "c_virt_n_per_m" not in rec.arrays()
-    rec.n = 2
-    rec.record_telemetry({"c_virt_n_per_m": 5000.0, "other": 1.0})
-    a = rec.arrays()
-    assert a["c_virt_n_per_m"][1] == 5000.0 and math.isnan(a["c_virt_n_per_m"][0]) and "other" not in a
+    from weaver_sandbox.config.scenario import load_scenario
+    from weaver_sandbox.studies.runner import run_scenario
+
+    adaptive = run_scenario(load_scenario("flat", ["duration_s=0.3", "controller.leg=adaptive_impedance"]))
+    c = adaptive.series["c_virt_n_per_m"]
+    assert len(c) == len(adaptive.series["t_s"]) and np.all(np.isfinite(c)) and np.all(c > 0)
+    assert "ra_sched_m" in adaptive.series
+    position = run_scenario(load_scenario("flat", ["duration_s=0.3", "controller.leg=position"]))
+    assert "c_virt_n_per_m" not in position.series and "ra_sched_m" not in position.series
 
 
 def test_schedule_plot_from_a_written_series(tmp_path):

@@ -29,4 +29,7 @@ def test_quoted_defaults_are_the_code_defaults():
 
 def test_readme_quotes_no_hand_copied_timings():
     perf = README[README.index("## Performance"):]
-    assert not re.search(r"\|\s*[0-9.]+\s*\|\s*[0-9.]+\s*\|", perf)  # no table of measured numbers
+    begin, end = perf.index("<!-- performance:begin"), perf.index("<!-- performance:end -->")
+    generated, by_hand = perf[begin:end], perf[:begin] + perf[end:]
+    assert not re.search(r"\|\s*[0-9.]+\s*\|\s*[0-9.]+\s*\|", by_hand)  # no table of measured numbers
+    assert "docs/performance/converge.json" in generated  # the numbers there come from the committed record

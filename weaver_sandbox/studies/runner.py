@@ -82,6 +82,7 @@ class SeriesRecorder:
         dtypes = {k: bool if k in self.BOOL else float for k in self.SHAPES}
         self._stream = SeriesStream(self.SHAPES, dtypes, n, chunk_ticks=chunk_ticks or CHUNK_TICKS,
                                     spool_dir=spool_dir)
+        self._telemetry: dict[str, np.ndarray] = {}  # one float per tick, allocated when first reported
 
     @property
     def n(self) -> int:
@@ -114,12 +115,16 @@ class SeriesRecorder:
         """The :attr:`TELEMETRY` entries of the last recorded tick's controller telemetry (a mapping)."""
         for key in self.TELEMETRY:
             if key in telemetry:
-                column = self._data.setdefault(key, np.full(len(self._data["t_s"]), np.nan))
-                column[self.n - 1] = float(telemetry[key])
+                if key not in self._telemetry:
+                    self._telemetry[key] = np.full(self._stream.capacity, np.nan)
+                self._telemetry[key][self.n - 1] = float(telemetry[key])
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded ticks per key (copy-on-write maps of the spool); ends recording."""
-        return self._stream.arrays()
+        """The recorded ticks per key (copy-on-write maps of the spool) and the reported telemetry
+        columns (NaN before a controller first reported them); ends recording."""
+        out = self._stream.arrays()
+        out.update({k: col[:self.n] for k, col in self._telemetry.items()})
+        return out
 
 
 def start_pose(scenario: Scenario, rng: np.random.Generator) -> tuple[float, float, float]:
