@@ -182,3 +182,24 @@ def test_top_level_help_lists_every_command_uncut():
     for name, text in SHORT_HELP.items():
         assert re.search(rf"^  {name} +{re.escape(text)}$", out, re.M), name
     assert "..." not in out.split("Commands:")[1]
+
+
+def test_the_records_own_outputs_do_not_make_the_commit_dirty(tmp_path):
+    import subprocess
+
+    from weaver_sandbox.studies.reproduce.readme import git_commit
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "docs" / "reproduction").mkdir(parents=True)
+    for name in ("README.md", "docs/reproduction/r.json", "code.py"):
+        (tmp_path / name).write_text("a\n")
+    git("add", ".")
+    git("-c", "user.email=t@t", "-c", "user.name=t", "commit", "-qm", "x")
+    (tmp_path / "README.md").write_text("b\n")
+    (tmp_path / "docs/reproduction/r.json").write_text("b\n")
+    assert not git_commit(tmp_path).endswith("-dirty")
+    (tmp_path / "code.py").write_text("b\n")
+    assert git_commit(tmp_path).endswith("-dirty")

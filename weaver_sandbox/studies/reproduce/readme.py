@@ -33,11 +33,14 @@ def record_path(mode: str, root: Path = REPO_ROOT) -> Path:
 
 
 def git_commit(root: Path = REPO_ROOT) -> str | None:
-    """HEAD of the checkout at ``root`` (with ``-dirty`` if tracked files differ), or None outside git."""
+    """HEAD of the checkout at ``root`` (with ``-dirty`` if tracked files differ), or None outside git.
+    The records' own outputs (README.md, docs/reproduction/) do not count: recording the full
+    reproduction must not make the quick one recorded after it look as if it ran on changed code."""
     try:
         head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True,
                               check=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                ":(exclude)README.md", ":(exclude)docs/reproduction"],
                                capture_output=True, text=True, check=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return None
