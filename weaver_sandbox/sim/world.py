@@ -8,21 +8,16 @@ default, ``gui=True`` opens a window; no global state.
 Rates
 -----
 Control period ``control_dt_s`` = 1/38 s by default: the real robot's servo bus ran at 38 Hz (table
-III), so controllers see observations and may send goals exactly as often as on the hardware. The
-physics step ``physics_dt_s`` must divide it exactly (``control_dt_s = n * physics_dt_s``, n integer,
-checked to 1e-9 relative; ValueError otherwise). Default 1/(38 * 26) s = 1.012 ms (988 Hz) because
+III). The physics step ``physics_dt_s`` must divide it exactly (checked to 1e-9 relative; ValueError
+otherwise); this class defaults to 26 substeps (988 Hz), scenarios to 30 (1140 Hz, ``sim.physics_rate_hz``):
+the servo model's position loop runs every physics step like the ~1 kHz firmware loop it models; explicit
+integration of the servo torque is stable up to about 8 ms with the armature in the link inertias
+(urdf_gen), so ~1 ms keeps a margin of about 8; the 100 Hz IMU is sampled on its own clock at the first
+physics step at or after each instant (<= one step of lag).
 
-* the servo model's position loop runs every physics step and the firmware loop it models is about
-  1 kHz (:mod:`weaver_sandbox.sim.servo_model`);
-* explicit integration of the servo torque (stiffness 36-49 Nm/rad, back-EMF damping 0.9-1.7 Nm s/rad)
-  is stable up to about 8 ms with the armature in the link inertias (urdf_gen), so 1 ms keeps a
-  margin of about 8, also for contact stiffness and the joint-limit constraints (without the armature
-  this step diverges and 0.25 ms would be needed, see :mod:`weaver_sandbox.sim.urdf_gen`);
-* the 100 Hz IMU is sampled on its own clock at the first physics step at or after each instant
-  (10 ms period, <= 1.012 ms lag), since 100 Hz and 38 Hz share no common step of reasonable size.
-
-Bullet's defaults (50 solver iterations, rigid contacts with ERP) are kept; contact behaviour
-depends on the step, so change ``physics_dt_s`` only knowingly.
+Bullet's solver and contact parameters come from ``engine`` (:mod:`weaver_sandbox.sim.engine`; PyBullet's
+own defaults unless a scenario's ``sim`` section or profile sets them); contact behaviour depends on
+the step (``weaver converge``), so change ``physics_dt_s`` only knowingly.
 
 Each physics step: read the 30 joint states, ``ServoBank.torque`` (position PID + DC motor +
 friction), apply with TORQUE_CONTROL (the default velocity motors are disabled once), step, then let
