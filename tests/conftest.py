@@ -1,0 +1,28 @@
+"""Suite-wide: Ctrl-C tests see SIGINT as a user's terminal delivers it.
+
+* A suite started as a background job of a non-interactive shell (``(pytest &)``, some CI runners)
+  inherits an ignored SIGINT, and so would every process a test starts: Python then installs no
+  KeyboardInterrupt handler and a Ctrl-C test sees its command run to the end. The suite restores
+  Python's default handler first.
+* A test must leave the process's SIGINT disposition as it found it (a leak would make every later
+  Ctrl-C test in this process fail for a reason far from the test that caused it).
+"""
+
+import signal
+
+import pytest
+
+
+def pytest_configure(config):
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+@pytest.fixture(autouse=True)
+def _sigint_disposition_is_kept(request):
+    before = signal.getsignal(signal.SIGINT)
+    yield
+    after = signal.getsignal(signal.SIGINT)
+    if after is not before:
+        signal.signal(signal.SIGINT, before)
+        pytest.fail(f"{request.node.nodeid} left SIGINT set to {after!r} (was {before!r})", pytrace=False)
