@@ -132,7 +132,7 @@ def execute_run(spec: RunSpec) -> RunRecord:
 
 def check_controller(scenario) -> None:
     """Build the scenario's controller stack once, without physics: plug-in names and parameters are
-    checked only there (sweeps; compare and reproduce use config.scenario.check_build)."""
+    checked only there (after config.scenario.check_build has built each plug-in)."""
     from weaver_sandbox.core.controllers import stack_from_scenario
 
     stack_from_scenario(scenario, dt_s=scenario.sim.control_dt_s, rng=np.random.default_rng(0))
@@ -153,6 +153,8 @@ def check_specs(specs: Iterable[RunSpec]) -> None:
             continue
         seen.add(key)
         try:
-            check_build(load_scenario(spec.scenario, list(spec.overrides)), spec.scenario)
+            check_controller(check_build(load_scenario(spec.scenario, list(spec.overrides)), spec.scenario))
         except ScenarioError as exc:
             raise ExperimentInputError(str(exc)) from None
+        except Exception as exc:  # noqa: BLE001 -- the stack may raise anything: one line, not a traceback
+            raise ExperimentInputError(f"{spec.scenario}: {type(exc).__name__}: {exc}") from None
