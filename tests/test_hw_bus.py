@@ -8,6 +8,8 @@ from weaver_sandbox.hardware.bus import TICK_BLOCK_BYTES
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import SafetyStop
 
+pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+
 
 def test_payload_the_sdk_would_send_unstuffed_is_refused():
     with rig() as (emu, cfg), DynamixelRobot(cfg, dry_run=True) as robot:

@@ -21,6 +21,8 @@ from weaver_sandbox.hardware.emulator.servo import EmulatedServo, ServoSetup
 from weaver_sandbox.hardware.protocol import Addr
 from weaver_sandbox.studies.bus_comparison import compare, run_direct, run_through_bus
 
+pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+
 CFG = load_hardware_config()
 
 

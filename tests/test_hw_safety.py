@@ -15,6 +15,8 @@ from weaver_sandbox.hardware.safety import (
     ticks_within,
 )
 
+pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+
 LOWER = np.full((6, 5), -1.0)
 UPPER = np.full((6, 5), 1.0)
 LIMITS = GoalLimits(LOWER, UPPER, max_step_rad=0.05)

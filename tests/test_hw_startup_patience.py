@@ -8,6 +8,8 @@ from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import CommunicationLost
 
+pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+
 
 def test_start_up_waits_for_a_late_servo_that_the_run_would_not_wait_for():
     """A servo answering 30 ms late (as an emulator starved by a loaded host does) is beyond the run's

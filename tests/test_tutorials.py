@@ -12,10 +12,12 @@ from pathlib import Path
 import pytest
 
 TUTORIALS = sorted((Path(__file__).resolve().parents[1] / "tutorials").glob("[0-9][0-9]_*.py"))
+REALTIME = {"09_hardware_dry_run"}  # drives an emulated servo bus paced by the wall clock
+PARAMS = [pytest.param(p, id=p.stem, marks=[pytest.mark.realtime] if p.stem in REALTIME else []) for p in TUTORIALS]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("script", TUTORIALS, ids=[p.stem for p in TUTORIALS])
+@pytest.mark.parametrize("script", PARAMS)
 def test_tutorial_runs_headless(script, tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg"}
     proc = subprocess.run([sys.executable, str(script), "--out", str(tmp_path)], env=env,
