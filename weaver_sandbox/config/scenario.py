@@ -104,8 +104,7 @@ class Scenario(StrictModel):
 
     def to_yaml(self) -> str:
         """The fully resolved scenario (every default written out) as YAML text."""
-        body = yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False, default_flow_style=False)
-        return "# resolved scenario: load_scenario(this file) repeats the run exactly\n" + body
+        return scenario_yaml(self.model_dump(mode="json"))
 
     def dump_resolved(self, path: str | Path) -> Path:
         """Write :meth:`to_yaml` to ``path`` (parent folders created); returns the path."""
@@ -113,6 +112,12 @@ class Scenario(StrictModel):
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(self.to_yaml(), encoding="utf-8")
         return path
+
+
+def scenario_yaml(data: Mapping[str, Any]) -> str:
+    """A resolved scenario's mapping (``Scenario.model_dump(mode="json")``) as the YAML text of a run folder."""
+    body = yaml.safe_dump(dict(data), sort_keys=False, default_flow_style=False)
+    return "# resolved scenario: load_scenario(this file) repeats the run exactly\n" + body
 
 
 def _section_models(import_files: bool):

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from weaver_sandbox.core.robot import JOINT_NAMES
 from weaver_sandbox.io.results import atomic_write_json, atomic_write_text, staged_directory, write_series_csv
+from weaver_sandbox.studies.batch.plugin_copy import copy_plugin_files
 
 if TYPE_CHECKING:  # the runner (pydantic, kinematics) loads only when a run is made
     from weaver_sandbox.studies.runner import RunResult
@@ -46,14 +47,17 @@ def controller_label(scenario) -> str:
 
 
 def save_run(result: RunResult, out_dir: str | Path, *, plots: bool = True) -> Path:
-    """Write a run's folder: resolved scenario, time series CSV, metrics.json, PNG plots.
+    """Write a run's folder: resolved scenario (with a copy of each plug-in file it names), time series CSV,
+    metrics.json, PNG plots.
 
     The folder appears complete or not at all (an interrupted write leaves the old one).
     """
+    from weaver_sandbox.config.scenario import scenario_yaml
     from weaver_sandbox.core import metrics as mt
 
     with staged_directory(out_dir) as stage:
-        atomic_write_text(stage / "scenario.yaml", result.scenario.to_yaml())
+        resolved = copy_plugin_files(result.scenario.model_dump(mode="json"), stage)
+        atomic_write_text(stage / "scenario.yaml", scenario_yaml(resolved))
         write_series_csv(stage / "series.csv", result.series, list(JOINT_NAMES))
         metrics = ordered_metrics(result.metrics) | {"wall_time_s": result.wall_time_s,
                                                      "peak_rss_mib": result.peak_rss_mib}
