@@ -30,6 +30,6 @@ setup(
         "video": ["imageio>=2.30", "imageio-ffmpeg>=0.4"],  # MP4 output of weaver run --video (GIF needs none)
     },
     entry_points={
-        "console_scripts": ["weaver = weaver_sandbox.cli:main"],
+        "console_scripts": ["weaver = weaver_sandbox.entry:main"],
     },
 )

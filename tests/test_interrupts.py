@@ -229,6 +229,51 @@ def test_ctrl_c_while_the_command_line_loads_exits_130_not_clicks_1(monkeypatch)
     assert res.exit_code == 130 and "Aborted" not in res.output and res.output.strip() == "interrupted (Ctrl-C)"
 
 
+def test_ctrl_c_between_the_guarded_steps_exits_130_not_clicks_aborted(monkeypatch):
+    """Before: a Ctrl-C that landed outside the guards of parsing and running (e.g. while the guard's own
+    module was first imported) reached click's handler: "Aborted!" and exit 1 (measured once in 7
+    SIGINTs 20-250 ms after start). Other aborts keep click's wording and status."""
+    from click.testing import CliRunner
+
+    from weaver_sandbox import cli
+
+    def unguarded(self, *args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli.LazyGroup, "make_context", unguarded)
+    res = CliRunner().invoke(cli.main, ["run", "flat"])
+    assert res.exit_code == 130 and "Aborted" not in res.output and res.output.strip() == "interrupted (Ctrl-C)"
+
+    def end_of_input(self, *args, **kwargs):
+        raise EOFError
+
+    monkeypatch.setattr(cli.LazyGroup, "make_context", end_of_input)
+    res = CliRunner().invoke(cli.main, ["run", "flat"])
+    assert res.exit_code == 1 and res.output.strip() == "Aborted!"
+
+
+def test_ctrl_c_while_the_installed_script_imports_the_command_line_is_one_line_and_130():
+    """Before: the installed ``weaver`` script imported ``weaver_sandbox.cli`` itself, outside any guard,
+    so a Ctrl-C in that first ~0.2 s printed a KeyboardInterrupt traceback and exit 1. The script is run
+    as pip writes it, from the installed entry point, with the import of the command line interrupted."""
+    from importlib.metadata import entry_points
+
+    (script,) = entry_points(group="console_scripts", name="weaver")
+    stub = ("import sys\n"
+            "class Interrupt:\n"
+            "    def find_spec(self, name, path=None, target=None):\n"
+            "        if name == 'weaver_sandbox.cli':\n"
+            "            raise KeyboardInterrupt\n"
+            "sys.meta_path.insert(0, Interrupt())\n"
+            f"from {script.module} import {script.attr}\n"
+            f"sys.exit({script.attr}())\n")
+    env = os.environ | {"PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.run([sys.executable, "-c", stub, "run", "flat"], capture_output=True, text=True, env=env,
+                          timeout=LONG_S)
+    assert proc.returncode == 130, (script.value, proc.stderr[-2000:])
+    assert proc.stderr.strip() == "interrupted (Ctrl-C): nothing written", proc.stderr[-2000:]
+
+
 def test_a_run_whose_batch_folder_was_removed_does_not_recreate_it(tmp_path):
     """A worker the parent cannot stop (a Dask cluster's) must not write after the clean-up."""
     from weaver_sandbox.studies import batch

@@ -6,6 +6,7 @@ when it runs. To add a command, add one line to ``COMMANDS``.
 from __future__ import annotations
 
 import importlib
+import sys
 
 import click
 
@@ -63,6 +64,25 @@ class LazyGroup(click.Group):
         module_name, attr = target.split(":")
         module = importlib.import_module(module_name, __name__)
         return getattr(module, attr)
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        """click's ``main``; a Ctrl-C that lands between the guarded steps (parsing, loading and running
+        the command, each under :func:`~weaver_sandbox.cli.common.interrupt_exit_status`) is one line
+        and exit 130 too, instead of click's "Aborted!" and exit 1."""
+        if not standalone_mode:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            status = super().main(*args, standalone_mode=False, **kwargs)
+        except click.exceptions.Abort as exc:
+            if not isinstance(exc.__cause__, KeyboardInterrupt):
+                click.echo("Aborted!", err=True)
+                sys.exit(1)
+            click.echo("interrupted (Ctrl-C)", err=True)
+            sys.exit(130)
+        except click.ClickException as exc:
+            exc.show()
+            sys.exit(exc.exit_code)
+        sys.exit(status if isinstance(status, int) else 0)  # an int is an Exit's code (click's own convention)
 
     def invoke(self, ctx: click.Context):
         """Run the command: Ctrl-C exits 130, SIGTERM 143; a results folder refused at the end is exit 2."""
