@@ -12,9 +12,11 @@ registries named in :data:`REGISTRIES` (``"module:attribute"`` of a :class:`core
 from __future__ import annotations
 
 import concurrent.futures as cf
+import concurrent.futures.process as cf_process
 import contextlib
 import functools
 import os
+import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -121,14 +123,37 @@ def _dask_pool(scheduler: str, snapshots: Mapping[str, Mapping[str, str]]) -> Po
 def stop_pool(pool: cf.ProcessPoolExecutor, *, interrupted: bool = False) -> None:
     """Shut a process pool down; after an interruption its workers are terminated (their runs are
     abandoned) instead of waiting for the runs in flight."""
-    if interrupted:
+    if not interrupted:
+        pool.shutdown(wait=True, cancel_futures=True)
+        return
+    with _cancelled_future_race_silenced():
         terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
         if terminate is not None:
             terminate()
         else:
             for proc in list(getattr(pool, "_processes", {}).values()):
                 proc.terminate()
-    pool.shutdown(wait=True, cancel_futures=True)
+        pool.shutdown(wait=True, cancel_futures=True)  # joins the pool's manager thread
+
+
+@contextlib.contextmanager
+def _cancelled_future_race_silenced() -> Iterator[None]:
+    """Drop the one harmless error a pool's manager thread raises when its workers die while some of
+    its futures are already cancelled (CPython gh-107219, fixed from 3.12): it marks them broken,
+    ``InvalidStateError: CANCELLED``, and Python printed that thread's traceback under the user's
+    one-line "terminated" message. Any other thread exception is reported as before."""
+    manager = getattr(cf_process, "_ExecutorManagerThread", ())
+    previous = threading.excepthook
+
+    def hook(args: threading.ExceptHookArgs) -> None:
+        if not (args.exc_type is cf.InvalidStateError and isinstance(args.thread, manager)):
+            previous(args)
+
+    threading.excepthook = hook
+    try:
+        yield
+    finally:
+        threading.excepthook = previous
 
 
 @contextlib.contextmanager
