@@ -77,8 +77,10 @@ class LazyGroup(click.Group):
             if not isinstance(exc.__cause__, KeyboardInterrupt):
                 click.echo("Aborted!", err=True)
                 sys.exit(1)
+            from weaver_sandbox.cli.common import EXIT_SIGINT
+
             click.echo("interrupted (Ctrl-C)", err=True)
-            sys.exit(130)
+            sys.exit(EXIT_SIGINT)
         except click.ClickException as exc:
             exc.show()
             sys.exit(exc.exit_code)

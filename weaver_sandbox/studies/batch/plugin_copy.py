@@ -15,10 +15,11 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from weaver_sandbox.config.trust import PLUGIN_KEYS
 from weaver_sandbox.core.plugins import file_target
 
-#: (section, key) of the plug-ins whose files are copied into a run folder.
-COPIED_KEYS = (("controller", "leg"), ("terrain", "type"))
+#: (section, key) of the plug-ins whose files are copied into a run folder (operators: names only).
+COPIED_KEYS = tuple(key for key in PLUGIN_KEYS if key[0] != "operator")
 PLUGIN_FOLDER = "plugins"
 
 
