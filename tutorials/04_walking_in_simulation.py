@@ -14,10 +14,12 @@ What you learn:
   5. how close this is to the paper's flat-terrain experiment (table IV) -- and why it differs.
 
 Run:  python tutorials/04_walking_in_simulation.py --out results/tutorial_04   (four PNGs, ~10 s)
+      add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
 The same from a shell:  weaver run flat --duration 10 --controller impedance --out results/run/flat_imp
 """
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -33,8 +35,24 @@ from weaver_sandbox.io import plots  # noqa: E402
 from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
 
 OUT_DIR = "results/tutorial_04"
-DURATION_S = 10.0  # simulated seconds per run (~3-4 s of wall time each)
-STEADY = (2.5, DURATION_S - 1.5)  # s: after the 1 s start ramp has settled, before the 1 s stop ramp
+
+
+@dataclass(frozen=True)
+class Scope:
+    """How much the tutorial simulates: the length of each run and the stretch of it the foot-height figure
+    shows, in s of simulated time. FULL is the tutorial; QUICK (--quick) runs every step with half-length runs."""
+
+    duration_s: float = 10.0  # simulated seconds per run (~3-4 s of wall time each)
+    foot_window_s: tuple[float, float] = (4.0, 7.0)  # s: the stretch of walking the foot-height figure shows
+
+    @property
+    def steady(self) -> tuple[float, float]:
+        """s: after the 1 s start ramp has settled, before the 1 s stop ramp."""
+        return 2.5, self.duration_s - 1.5
+
+
+FULL = Scope()
+QUICK = Scope(duration_s=5.0, foot_window_s=(2.0, 4.0))  # steady part 2.5-3.5 s
 CONTROLLERS = ("position", "impedance")
 # Table IV of the paper (flat carpet, three runs each): mean and standard deviation.
 PAPER_TABLE_IV = {
@@ -43,9 +61,9 @@ PAPER_TABLE_IV = {
 }
 
 
-def run(leg):
+def run(leg, scope):
     """1.-2. Load the built-in flat scenario with two overrides and simulate it."""
-    sc = load_scenario("flat", [f"controller.leg={leg}", f"duration_s={DURATION_S}"])
+    sc = load_scenario("flat", [f"controller.leg={leg}", f"duration_s={scope.duration_s}"])
     result = run_scenario(sc)
     print(f"{leg:9s}: status {result.status}, {len(result.series['t_s'])} ticks of {1 / sc.sim.control_rate_hz:.4f} s,"
           f" {result.wall_time_s:.1f} s wall time")
@@ -78,7 +96,7 @@ def print_metrics(whole, steady):
         print(f"{label:20s}{cells}{ref:>22s}")
 
 
-def fig_foot_heights(results, out, window=(4.0, 7.0)):
+def fig_foot_heights(results, out, window):
     """4. Foot heights of the left tripod's front leg and the right front leg, two views, both controllers."""
     legs = (0, 3)  # front_left (leg 1) and front_right (leg 4): they are in different tripods
     fig, axes = plt.subplots(2, 2, figsize=(13, 6.5), sharex=True)
@@ -118,7 +136,7 @@ def count_raised_swings(series, step_height_m):
     return int((peaks > step_height_m + 0.01).sum()), len(peaks)
 
 
-def fig_power(results, out):
+def fig_power(results, out, steady):
     """3. Electrical power over time and the running CoT: where the energy goes."""
     fig, (ax_p, ax_v) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
     for leg, color in zip(CONTROLLERS, ("tab:blue", "tab:orange"), strict=True):
@@ -128,7 +146,7 @@ def fig_power(results, out):
         ax_p.plot(t, p, color=color, lw=0.7, alpha=0.8, label=f"{leg}: mean {p.mean():.0f} W")
         ax_v.plot(t, 100 * s["body_vel_mps"][:, 0], color=color, lw=0.7, alpha=0.8, label=leg)
     for ax in (ax_p, ax_v):
-        ax.axvspan(*STEADY, color="0.9", zorder=0, label="steady part")
+        ax.axvspan(*steady, color="0.9", zorder=0, label="steady part")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
     ax_p.set_ylabel("P = servos + 12 W electronics (W)")
@@ -143,15 +161,20 @@ def fig_power(results, out):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    out = Path(parser.parse_args().out)
+    parser.add_argument("--quick", action="store_true",
+                        help="every step with half-length runs, in about two thirds of the time (what the test suite "
+                             "runs); the numbers then mean little")
+    args = parser.parse_args()
+    scope = QUICK if args.quick else FULL
+    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    results = {leg: run(leg) for leg in CONTROLLERS}
+    results = {leg: run(leg, scope) for leg in CONTROLLERS}
     print("series:", ", ".join(f"{k}{tuple(v.shape)}" for k, v in results["position"].series.items()))
 
     # 3. result.metrics covers the whole run; summarize(window=...) the steady part only.
     whole = {leg: r.metrics for leg, r in results.items()}
-    steady = {leg: mt.summarize(r.series, window=STEADY) for leg, r in results.items()}
+    steady = {leg: mt.summarize(r.series, window=scope.steady) for leg, r in results.items()}
     for leg, r in results.items():
         print(leg)
         check_cot_by_hand(r.series, r.metrics)
@@ -162,14 +185,14 @@ def main():
     plots.plot_roll_pitch(groups, out / "04_roll_pitch.png", title="Flat floor: body roll and pitch (ground truth)")
     # Both stay within a few tenths of a degree: on a flat floor there is nothing to stabilise, so a variance
     # reduction S_i (eq. 23) between these two runs says little. Tutorial 06 measures it on rubble.
-    fig_foot_heights(results, out)
+    fig_foot_heights(results, out, scope.foot_window_s)
     for leg, r in results.items():
         raised, n = count_raised_swings(r.series, r.scenario.gait.step_height_m)
         step_cm = 100 * r.scenario.gait.step_height_m
         print(f"{leg}: {raised} of {n} swings raised above the {step_cm:.0f} cm step height")
     # On a flat floor the reflex has nothing to detect: it fires at lift-off, when the foot still carries its
     # stance load and pushes sideways (a tuning issue: see exercise (c)).
-    fig_power(results, out)
+    fig_power(results, out, scope.steady)
     # 5. The steady-state numbers beside table IV (open diamonds).
     plots.plot_metric_comparison({leg: [steady[leg]] for leg in CONTROLLERS}, out / "04_vs_table_iv.png",
                                  paper=PAPER_TABLE_IV, title="Flat floor, steady part: sandbox (1 run) vs table IV")

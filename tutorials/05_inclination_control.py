@@ -12,6 +12,7 @@ What you learn:
   4. comparing measured time series with the equations' predictions, number by number.
 
 Run:  python tutorials/05_inclination_control.py --out results/tutorial_05   (four PNGs, ~25 s)
+      add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
 The same run from a shell, e.g. slope rising to the left, inclination off:
       weaver run incline_static --controller position --no-inclination --set terrain.angle_deg=15 \
           --set terrain.heading_deg=90 --set command.forward_mps=0.05 --duration 8
@@ -19,6 +20,7 @@ The same run from a shell, e.g. slope rising to the left, inclination off:
 
 import argparse
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -39,21 +41,37 @@ SLOPE_DEG = 15.0
 HEADINGS_DEG = (0, 90, 180)  # slope rises ahead of the robot, to its left, behind it (it walks downhill)
 HEADING_NAMES = {0: "rising ahead (walk uphill)", 90: "rising to the left (walk across)",
                  180: "rising behind (walk downhill)"}
-DURATION_S = 8.0
-SETTLED_S = 4.0  # the inclination estimate is low-passed (0.5 s) and rate limited: judge after this time
 K = InclinationParams()  # the paper's gains: k_p1 = k_r1 = 0.35, k_p2 = k_r2 = 0.75
 H = WEAVER.nominal_body_height_m  # z_body of eq. 17
 STYLE = {False: dict(color="tab:red", label="inclination off"), True: dict(color="tab:green", label="inclination on")}
 
 
-def scenario(heading_deg, inclination):
+@dataclass(frozen=True)
+class Scope:
+    """How much the tutorial simulates, in s of simulated time: the length of each of the six runs and the time
+    after which the numbers are judged. FULL is the tutorial; QUICK (--quick) runs every step with half-length runs."""
+
+    duration_s: float = 8.0
+    settled_s: float = 4.0  # the inclination estimate is low-passed (0.5 s) and rate limited: judge after this time
+
+    @property
+    def pick_s(self) -> float:
+        """s: the instant the legs are drawn at, half-way through the settled part."""
+        return self.settled_s + 0.5 * (self.duration_s - self.settled_s)
+
+
+FULL = Scope()
+QUICK = Scope(duration_s=4.0, settled_s=3.0)  # judged over the last second, legs drawn at 3.5 s
+
+
+def scenario(heading_deg, inclination, scope):
     """1. The built-in incline_static scenario, edited by overrides: every foot starts on the incline
     (run_up_m < 0 puts the start 1.5 m up the slope), the robot walks slowly forward at 5 cm/s. The leg
     controller is plain position control in both cases, so only the posture plug-in differs."""
     return load_scenario("incline_static", [
         f"terrain.angle_deg={SLOPE_DEG}", f"terrain.heading_deg={heading_deg}", "terrain.width_m=4",
         "terrain.run_up_m=-1.5", "controller.leg=position", f"controller.inclination={str(inclination).lower()}",
-        "command.forward_mps=0.05", f"duration_s={DURATION_S}"])
+        "command.forward_mps=0.05", f"duration_s={scope.duration_s}"])
 
 
 def tarsus_angle_to_vertical_deg(series):
@@ -129,7 +147,7 @@ def fig_body_pose(runs, out):
     plt.close(fig)
 
 
-def fig_body_shift(runs, out):
+def fig_body_shift(runs, out, settled_s):
     """3. Eq. 17: the body centre moves uphill toward the vertical through the feet."""
     a = math.radians(SLOPE_DEG)
     # Body centre at height h along a direction tilted from the ground normal toward vertical by k_2 * slope:
@@ -137,7 +155,7 @@ def fig_body_shift(runs, out):
     fig, ax = plt.subplots(figsize=(8, 4.5))
     width = 0.35
     for i, inc in enumerate((False, True)):
-        measured = [100 * uphill_offset_m(runs[hd, inc].series, hd)[runs[hd, inc].series["t_s"] > SETTLED_S].mean()
+        measured = [100 * uphill_offset_m(runs[hd, inc].series, hd)[runs[hd, inc].series["t_s"] > settled_s].mean()
                     for hd in HEADINGS_DEG]
         x = np.arange(len(HEADINGS_DEG)) + (i - 0.5) * width
         ax.bar(x, measured, width, color=STYLE[inc]["color"], alpha=0.7, label=f"{STYLE[inc]['label']}: measured")
@@ -146,7 +164,7 @@ def fig_body_shift(runs, out):
     ax.set_xticks(np.arange(len(HEADINGS_DEG)), [f"heading {hd} deg" for hd in HEADINGS_DEG])
     ax.axhline(0, color="k", lw=0.6)
     ax.set_ylabel("body centre - feet centroid, uphill (cm)")
-    ax.set_title(f"Body shift on a {SLOPE_DEG:g} deg slope (mean after {SETTLED_S:g} s); "
+    ax.set_title(f"Body shift on a {SLOPE_DEG:g} deg slope (mean after {settled_s:g} s); "
                  "negative = downhill of the feet", fontsize=10)
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3, axis="y")
@@ -155,7 +173,7 @@ def fig_body_shift(runs, out):
     plt.close(fig)
 
 
-def fig_legs(runs, out, t_pick_s=6.0):
+def fig_legs(runs, out, t_pick_s):
     """2. Like the paper's fig. 8: the legs drawn in the world at one instant, side view (slope ahead)
     and rear view (slope to the left), inclination off and on."""
     fig, axes = plt.subplots(2, 2, figsize=(12, 7.5))
@@ -200,22 +218,27 @@ def fig_legs(runs, out, t_pick_s=6.0):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    out = Path(parser.parse_args().out)
+    parser.add_argument("--quick", action="store_true",
+                        help="every step with half-length runs, in a little over half the time (what the test suite "
+                             "runs); the numbers then mean little")
+    args = parser.parse_args()
+    scope = QUICK if args.quick else FULL
+    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
     runs = {}
     for hd in HEADINGS_DEG:
         for inc in (False, True):
-            runs[hd, inc] = run_scenario(scenario(hd, inc))
+            runs[hd, inc] = run_scenario(scenario(hd, inc, scope))
             print(f"heading {hd:3d} deg, inclination {'on ' if inc else 'off'}: {runs[hd, inc].status}, "
                   f"{runs[hd, inc].wall_time_s:.1f} s wall")
 
-    # 2.-3. The numbers: measured (mean after SETTLED_S) against the predictions.
+    # 2.-3. The numbers: measured (mean after scope.settled_s) against the predictions.
     print(f"\n{'heading':>8s} {'incl.':>5s} {'tarsus (deg)':>13s} {'roll meas/pred':>15s} {'pitch meas/pred':>16s} "
           f"{'shift cm':>9s} {'power W':>8s} {'CoT':>6s}")
     for (hd, inc), r in runs.items():
         s = r.series
-        late = s["t_s"] > SETTLED_S
+        late = s["t_s"] > scope.settled_s
         roll, pitch = np.degrees(s["body_rpy_rad"][late, :2]).mean(axis=0)
         g_roll, g_pitch = slope_attitude_deg(hd)
         k_r, k_p = (K.k_r1, K.k_p1) if inc else (0.0, 0.0)
@@ -223,13 +246,13 @@ def main():
               f"{roll:7.1f}/{(1 - k_r) * g_roll:<7.1f} {pitch:8.1f}/{(1 - k_p) * g_pitch:<7.1f} "
               f"{100 * uphill_offset_m(s, hd)[late].mean():9.1f} {r.metrics['mean_power_w']:8.1f} "
               f"{float(r.metrics['cot']):6.1f}")
-    print("(CoT over 8 s at 5 cm/s is high and, walking across or downhill, not the paper's uphill case: "
-          "tutorial 06 does table V.)")
+    print(f"(CoT over {scope.duration_s:g} s at 5 cm/s is high and, walking across or downhill, not the paper's "
+          "uphill case: tutorial 06 does table V.)")
 
     fig_tarsus(runs, out)
     fig_body_pose(runs, out)
-    fig_body_shift(runs, out)
-    fig_legs(runs, out)
+    fig_body_shift(runs, out, scope.settled_s)
+    fig_legs(runs, out, scope.pick_s)
     print(f"wrote {sorted(p.name for p in out.glob('05_*.png'))} to {out}")
 
 

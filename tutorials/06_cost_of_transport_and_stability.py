@@ -14,9 +14,11 @@ What you learn:
      add to tip the robot over, and whether the inclination controller's body shift raises it.
 
 Run:  python tutorials/06_cost_of_transport_and_stability.py --out results/tutorial_06   (four PNGs, ~40 s)
+      add --quick for a first look: every step, fewer seeds, shorter runs (what the tests run; the numbers mean little)
 """
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -32,12 +34,6 @@ from weaver_sandbox.io import plots  # noqa: E402
 from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
 
 OUT_DIR = "results/tutorial_06"
-SEEDS = (0, 1)  # a few runs per controller, like the paper's repetitions (each seed varies noise, start, servos)
-SLOPE_S = 8.0  # simulated seconds on the slope
-STEADY = (2.5, SLOPE_S - 1.5)  # after the start ramp, before the stop ramp
-BLOCKS_S = 8.0
-BLOCKS_WINDOW = (2.0, BLOCKS_S - 1.5)  # on the field, walking steadily
-BLOCKS_SEEDS = (0, 1, 2)  # each seed is another random block layout
 # Two controllers, as in table V: (label, leg plug-in, inclination on?)
 CONTROLLERS = (("position only", "position", False), ("impedance + inclination", "impedance", True))
 # Table V, 10 deg row (walking up): CoT mean and standard deviation.
@@ -46,26 +42,54 @@ PAPER_TABLE_V_10 = {"position only": {"cot": (30.36, 3.74)}, "impedance + inclin
 PAPER_S = {"segment A": (58.51, 63.66), "segments B-D": (88.01, 73.86)}
 
 
-def slope_run(leg, inclination, seed):
+@dataclass(frozen=True)
+class Scope:
+    """How much the tutorial simulates: the seeds per controller and the length of each run (s of simulated
+    time) on the slope and on the blocks, and the windows (s) judged in them. FULL is the tutorial; QUICK
+    (--quick) runs every step with fewer seeds and shorter runs."""
+
+    # a few runs per controller, like the paper's repetitions (each seed varies noise, start, servos)
+    seeds: tuple[int, ...] = (0, 1)
+    slope_s: float = 8.0  # simulated seconds on the slope
+    blocks_s: float = 8.0
+    blocks_seeds: tuple[int, ...] = (0, 1, 2)  # each seed is another random block layout
+
+    @property
+    def steady(self) -> tuple[float, float]:
+        """s, on the slope: after the start ramp, before the stop ramp."""
+        return 2.5, self.slope_s - 1.5
+
+    @property
+    def blocks_window(self) -> tuple[float, float]:
+        """s, on the blocks: on the field, walking steadily."""
+        return 2.0, self.blocks_s - 1.5
+
+
+FULL = Scope()
+QUICK = Scope(seeds=(0,), slope_s=5.0, blocks_s=5.0, blocks_seeds=(0, 1))  # windows 2.5-3.5 s and 2-3.5 s
+
+
+def slope_run(leg, inclination, seed, duration_s):
     """2. The built-in slope_10 scenario, started 0.5 m up the incline so every tick is on the slope."""
     sc = load_scenario("slope_10", [f"controller.leg={leg}", f"controller.inclination={str(inclination).lower()}",
-                                    "terrain.run_up_m=-0.5", "goal.distance_m=null", f"duration_s={SLOPE_S}",
+                                    "terrain.run_up_m=-0.5", "goal.distance_m=null", f"duration_s={duration_s}",
                                     f"seed={seed}"])
     return run_scenario(sc)
 
 
-def blocks_run(leg, inclination, seed):
+def blocks_run(leg, inclination, seed, duration_s):
     """3.-4. The flat scenario with its terrain replaced by a field of blocks 0.5-4 cm high from x = 0.3 m
     (a whole section is replaced by one override whose value is a YAML mapping)."""
     sc = load_scenario("flat", [f"controller.leg={leg}", f"controller.inclination={str(inclination).lower()}",
                                 "terrain={type: blocks, start_x_m: 0.3, length_m: 1.0, min_height_m: 0.005, "
-                                "max_height_m: 0.04}", f"duration_s={BLOCKS_S}", f"seed={seed}"])
+                                "max_height_m: 0.04}", f"duration_s={duration_s}", f"seed={seed}"])
     return run_scenario(sc)
 
 
-def print_table_v(steady):
+def print_table_v(steady, scope):
     """2. The table V row, sandbox beside paper, and the relative reduction the paper highlights."""
-    print(f"\nTable V, 10 deg, walking up (steady part {STEADY[0]:g}-{STEADY[1]:g} s, {len(SEEDS)} runs each):")
+    print(f"\nTable V, 10 deg, walking up (steady part {scope.steady[0]:g}-{scope.steady[1]:g} s, "
+          f"{len(scope.seeds)} run{'s' if len(scope.seeds) > 1 else ''} each):")
     print(f"{'controller':26s}{'power W':>9s}{'v m/s':>8s}{'CoT sandbox':>17s}{'CoT paper':>17s}")
     cots = {}
     for label, _, _ in CONTROLLERS:
@@ -92,7 +116,7 @@ def print_table_v(steady):
           "human joystick operator, the battery and the carpet.")
 
 
-def fig_cot_over_time(slope, out):
+def fig_cot_over_time(slope, out, steady_window):
     """1. CoT over a sliding 2 s window: one number per run hides where the energy goes."""
     fig, ax = plt.subplots(figsize=(10, 4.5))
     for k, (label, _, _) in enumerate(CONTROLLERS):
@@ -101,7 +125,7 @@ def fig_cot_over_time(slope, out):
             cot = mt.cot_sliding_window(s["t_s"], mt.total_power_w(s["servo_power_w"]), s["body_pos_m"], 2.0)
             ax.plot(s["t_s"], cot, color=f"C{k}", lw=1, alpha=0.8, label=label if i == 0 else None)
         ax.axhline(PAPER_TABLE_V_10[label]["cot"][0], color=f"C{k}", ls="--", lw=1, label=f"paper, {label}")
-    ax.axvspan(*STEADY, color="0.92", zorder=0, label="steady part")
+    ax.axvspan(*steady_window, color="0.92", zorder=0, label="steady part")
     ax.set(ylim=(0, 60), xlabel="time (s)", ylabel="CoT over a 2 s window (-)",
            title="10 deg slope, walking up: CoT = E / (m g d) in a sliding window; it rises toward infinity as "
                  "the robot slows at both ends")
@@ -167,19 +191,25 @@ def fig_roughness_nesm(slope, blocks, out):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    out = Path(parser.parse_args().out)
+    parser.add_argument("--quick", action="store_true",
+                        help="every step with fewer seeds and shorter runs, in under half the time (what the "
+                             "test suite runs); the numbers then mean little")
+    args = parser.parse_args()
+    scope = QUICK if args.quick else FULL
+    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
     # 2. Table V, 10 deg: a few seeds per controller on the slope.
-    slope = {label: [slope_run(leg, inc, seed) for seed in SEEDS] for label, leg, inc in CONTROLLERS}
-    steady = {label: [mt.summarize(r.series, window=STEADY) for r in runs] for label, runs in slope.items()}
+    slope = {label: [slope_run(leg, inc, seed, scope.slope_s) for seed in scope.seeds]
+             for label, leg, inc in CONTROLLERS}
+    steady = {label: [mt.summarize(r.series, window=scope.steady) for r in runs] for label, runs in slope.items()}
     for label, runs in slope.items():
         print(f"{label}: {[r.status for r in runs]}, {sum(r.wall_time_s for r in runs):.1f} s wall")
-    print_table_v(steady)
+    print_table_v(steady, scope)
     # Table V has only the CoT; power and velocity are in the printout above (they differ by a few %).
     plots.plot_metric_comparison(steady, out / "06_table_v_10deg.png", paper=PAPER_TABLE_V_10, metrics=("cot",),
                                  title="Table V, 10 deg walking up:\nsandbox (steady part) vs paper")
-    fig_cot_over_time(slope, out)
+    fig_cot_over_time(slope, out, scope.steady)
     # 5. The mean NESM mixes two situations: the short six-feet moments (high margin) and the tripod stances
     # (three feet, the low margin that matters). Judge the body shift of eq. 17 by the tripod stances.
     for label, runs in slope.items():
@@ -190,16 +220,18 @@ def main():
 
     # 3. S_i on blocks: eq. 23 with position control as the "unstabilised" reference, each group's roll and
     # pitch samples pooled over its runs (the paper pools 15 impedance runs against one position run).
-    blocks = {label: [blocks_run(leg, inc, seed) for seed in BLOCKS_SEEDS] for label, leg, inc in CONTROLLERS}
+    blocks = {label: [blocks_run(leg, inc, seed, scope.blocks_s) for seed in scope.blocks_seeds]
+              for label, leg, inc in CONTROLLERS}
     series = {label: [r.series for r in runs] for label, runs in blocks.items()}
-    s_i = mt.variance_reduction_runs(series["impedance + inclination"], series["position only"], window=BLOCKS_WINDOW)
+    s_i = mt.variance_reduction_runs(series["impedance + inclination"], series["position only"],
+                                     window=scope.blocks_window)
     wall = sum(r.wall_time_s for runs in blocks.values() for r in runs)
-    print(f"\nblocks ({len(BLOCKS_SEEDS)} layouts x {BLOCKS_S:g} s per controller, {wall:.1f} s wall): "
+    print(f"\nblocks ({len(scope.blocks_seeds)} layouts x {scope.blocks_s:g} s per controller, {wall:.1f} s wall): "
           f"S_roll = {s_i['s_roll_pct']:.0f} %, S_pitch = {s_i['s_pitch_pct']:.0f} %")
     for seg, (r_, p_) in PAPER_S.items():
         print(f"  paper, testbed {seg}: S_roll = {r_:.1f} %, S_pitch = {p_:.1f} % (much rougher ground, 15 runs)")
     for label, runs in blocks.items():
-        ms = [mt.summarize(r.series, window=BLOCKS_WINDOW) for r in runs]
+        ms = [mt.summarize(r.series, window=scope.blocks_window) for r in runs]
         mean = {k: np.mean([m[k] for m in ms]) for k in ("cot", "roll_var_rad2", "pitch_var_rad2", "roughness_ra_m",
                                                           "nesm_mean_m")}
         std_deg = {k: np.degrees(np.sqrt(mean[f"{k}_var_rad2"])) for k in ("roll", "pitch")}
@@ -210,7 +242,7 @@ def main():
           "(exercise (d)).")
     plots.plot_phase_planes({label: series[label][:1] for label in series}, out / "06_phase_planes_blocks.png",
                             title=f"Blocks (first layout): roll and pitch phase planes like fig. 13; pooled over "
-                                  f"{len(BLOCKS_SEEDS)} layouts S_roll = {s_i['s_roll_pct']:.0f} %, "
+                                  f"{len(scope.blocks_seeds)} layouts S_roll = {s_i['s_roll_pct']:.0f} %, "
                                   f"S_pitch = {s_i['s_pitch_pct']:.0f} %")
     fig_roughness_nesm(slope, blocks, out)
     print(f"wrote {sorted(p.name for p in out.glob('06_*.png'))} to {out}")

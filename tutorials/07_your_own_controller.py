@@ -12,6 +12,7 @@ What you learn:
      runs, mean +- std, and S_i (eq. 23) against position control.
 
 Run:  python tutorials/07_your_own_controller.py --out results/tutorial_07   (a PNG here + compare's, ~40 s)
+      add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
 The comparison from a shell, in the repository root:
       weaver compare flat --runs 2 --duration 6 --out results/ex07 \
           --controllers "position,impedance,tutorials/my_controller.py:CompliantPositionController" \
@@ -25,6 +26,7 @@ started them, so they know it too)
 import argparse
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -46,7 +48,20 @@ REPO = Path(__file__).resolve().parents[1]
 TARGET = "tutorials/my_controller.py:CompliantPositionController"  # relative to REPO, the working directory below
 CLASS = TARGET.split(":")[-1]
 BLOCKS = "terrain={type: blocks, start_x_m: 0.3, length_m: 1.0, min_height_m: 0.005, max_height_m: 0.04}"
-RUNS, DURATION_S = 2, 6.0
+
+
+@dataclass(frozen=True)
+class Scope:
+    """How much the tutorial simulates: compare's runs per controller and the length (s of simulated time) of
+    every run, compare's and the one of step 3. FULL is the tutorial; QUICK (--quick) runs every step with
+    half-length runs (still two per controller: compare's verdict needs a spread)."""
+
+    runs: int = 2
+    duration_s: float = 6.0
+
+
+FULL = Scope()
+QUICK = Scope(duration_s=3.0)
 
 
 def inspect_plugin():
@@ -65,11 +80,11 @@ def inspect_plugin():
     print(f"  registered as 'compliant'; leg plug-ins now: {registry.available('leg')}")
 
 
-def what_it_sees(out):
+def what_it_sees(out, duration_s):
     """3. One run on the blocks with a stiffer spring (a leg_params override), then the controller's inputs
     recomputed from the recorded series, and the foot heights that result."""
     sc = load_scenario("flat", [f"controller.leg={TARGET}", "controller.leg_params.stiffness_n_per_m=1500",
-                                BLOCKS, f"duration_s={DURATION_S}"])
+                                BLOCKS, f"duration_s={duration_s}"])
     r = run_scenario(sc)
     s = r.series
     print(f"one run of {CLASS} (stiffness 1500 N/m): {r.status}, "
@@ -102,7 +117,7 @@ def what_it_sees(out):
     plt.close(fig)
 
 
-def compare(out):
+def compare(out, scope):
     """4. `weaver compare`, called in this process through click's test runner (the same as the shell command
     in the docstring). Working directory = the repository, so the relative file path resolves."""
     folder = (out / "compare").resolve()
@@ -110,7 +125,8 @@ def compare(out):
     # the tables and figures carry its name; compare takes built-in names and files alike.
     scenario_file = out / "blocks_field.yaml"
     scenario_file.write_text(load_scenario("flat", [BLOCKS, "name=blocks_field"]).to_yaml())
-    args = ["compare", str(scenario_file), "--runs", str(RUNS), "--duration", str(DURATION_S), "--out", str(folder),
+    args = ["compare", str(scenario_file), "--runs", str(scope.runs), "--duration", str(scope.duration_s),
+            "--out", str(folder),
             "--controllers", "position,impedance,compliant",
             # "compliant" was registered in this process (inspect_plugin); every worker process of the pool
             # starts with a copy of this process's run-time registrations, so it knows the name too.
@@ -134,23 +150,28 @@ def compare(out):
     (m0, s0), (m1, s1) = cot[ranked[0]], cot[ranked[1]]
     verdict = "clearly" if m0 + s0 < m1 - s1 else "but within the spread of"
     print(f"lowest CoT: {ranked[0]} ({m0:.2f} +- {s0:.2f}), {verdict} {ranked[1]} ({m1:.2f} +- {s1:.2f}) -- with "
-          f"{RUNS} runs each, use more (--runs 5) before you conclude. S_i reference: {data['reference']}")
+          f"{scope.runs} runs each, use more (--runs 5) before you conclude. S_i reference: {data['reference']}")
     print(f"compare's figures: {sorted(p.name for p in folder.glob('*.png'))} in {folder}")
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    out = Path(parser.parse_args().out).resolve()
+    parser.add_argument("--quick", action="store_true",
+                        help="every step with half-length runs, in about half the time (what the test suite "
+                             "runs); the numbers then mean little")
+    args = parser.parse_args()
+    scope = QUICK if args.quick else FULL
+    out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     cwd = os.getcwd()
     os.chdir(REPO)  # "tutorials/my_controller.py" is relative to the repository root
     try:
         inspect_plugin()
-        what_it_sees(out)
+        what_it_sees(out, scope.duration_s)
     finally:
         os.chdir(cwd)
-    compare(out)
+    compare(out, scope)
     print(f"wrote {sorted(p.name for p in out.glob('07_*.png'))} to {out}")
 
 

@@ -13,6 +13,7 @@ What you learn:
      dynamixel-sdk; the same climb run directly in simulation; the difference is the bus.
 
 Run:  python tutorials/09_hardware_dry_run.py --out results/tutorial_09   (two PNGs, well under a minute)
+      add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
 The same from a shell, with two terminals:
       weaver hardware emulate --physics slope_20 --link /tmp/link.bin     # prints the port, e.g. /dev/pts/3
       weaver hardware run --controller impedance --inclination --port /dev/pts/3 --config with_link_imu.yaml \
@@ -22,6 +23,7 @@ The same from a shell, with two terminals:
 """
 
 import argparse
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -46,24 +48,39 @@ from weaver_sandbox.studies.bus_comparison import (  # noqa: E402
 )
 
 OUT_DIR = "results/tutorial_09"
-STAND_S = 2.0
-RAMP_S, WALK_S = 1.0, 7.0  # physics run: stance ramp, then walking (s of simulated time)
 
 
-def dry_run(cfg):
+@dataclass(frozen=True)
+class Scope:
+    """How long each part runs, in s: the stance ramp and the length of the dry run and the fault run (wall clock,
+    the bus is paced by it), and the physics run's stance ramp and whole length (simulated time). FULL is the
+    tutorial; QUICK (--quick) runs every step shorter (the fault still strikes 0.5 s into a 2 s run)."""
+
+    stand_s: float = 2.0
+    dry_run_s: float = 1.0
+    fault_run_s: float = 3.0
+    ramp_s: float = 1.0  # physics run: stance ramp, then walking (s of simulated time)
+    walk_s: float = 7.0
+
+
+FULL = Scope()
+QUICK = Scope(stand_s=1.0, dry_run_s=0.5, fault_run_s=2.0, walk_s=4.0)
+
+
+def dry_run(cfg, scope):
     """3. Read and guard, send nothing: the emulator's goal log stays empty, torque stays off."""
     robot = DynamixelRobot(cfg, dry_run=True)
     with robot:
-        run_loop(robot, StanceRamp(nominal_stance_q(), ramp_s=STAND_S), duration_s=1.0)
+        run_loop(robot, StanceRamp(nominal_stance_q(), ramp_s=scope.stand_s), duration_s=scope.dry_run_s)
         ticks = robot.would_send[-1][1]
     print(f"dry run: {len(robot.would_send)} goal sets computed, e.g. front_left joints {ticks[0].tolist()} ticks")
 
 
-def fault_run(cfg, emu):
+def fault_run(cfg, emu, scope):
     """5. Servo 24 goes silent after 0.5 s: bounded retries, then a safe stop (hold), torque off on exit."""
     with DynamixelRobot(cfg) as robot:  # injected once running: start-up may take long on a loaded machine
         emu.inject(Fault(FaultKind.NO_REPLY, 24, after_s=0.5))
-        result = run_loop(robot, StanceRamp(nominal_stance_q(), ramp_s=STAND_S), duration_s=3.0)
+        result = run_loop(robot, StanceRamp(nominal_stance_q(), ramp_s=scope.stand_s), duration_s=scope.fault_run_s)
         holding = robot.holding
     emu.clear_faults()
     torque = any(s.torque_enabled for s in emu.snapshot().values())
@@ -87,12 +104,12 @@ def plot_currents(direct, bus, out):
     plt.close(fig)
 
 
-def physics_run(out):
-    """5. slope_20 (its run-up shortened to 0.2 m) for WALK_S: directly in simulation, then through the bus."""
+def physics_run(out, scope):
+    """5. slope_20 (its run-up shortened to 0.2 m) for scope.walk_s: directly in simulation, then through the bus."""
     overrides = ["terrain.run_up_m=0.2"]
-    direct = run_direct(load_scenario("slope_20", overrides), WALK_S, 0.1, RAMP_S)
-    bus = run_through_bus("slope_20", overrides, WALK_S, 0.1, RAMP_S)
-    summary = compare(direct, bus, walk_from_s=RAMP_S)
+    direct = run_direct(load_scenario("slope_20", overrides), scope.walk_s, 0.1, scope.ramp_s)
+    bus = run_through_bus("slope_20", overrides, scope.walk_s, 0.1, scope.ramp_s)
+    summary = compare(direct, bus, walk_from_s=scope.ramp_s)
     d, b = summary["direct"], summary["bus"]
     print(f"physics bus: {bus.bus_summary}")
     print(f"             simulation ran at {b['real_time_factor']:.2f} x real time behind the bus")
@@ -108,7 +125,12 @@ def physics_run(out):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
-    out = Path(parser.parse_args().out)
+    parser.add_argument("--quick", action="store_true",
+                        help="every step with shorter runs, in about two thirds of the time (what the test suite "
+                             "runs); the numbers then mean little")
+    args = parser.parse_args()
+    scope = QUICK if args.quick else FULL
+    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     # 1. The emulated robot lies with every joint near 0 (not exactly: a jump at start-up would show).
     start_q = np.random.default_rng(0).uniform(-0.05, 0.05, (6, 5))
@@ -118,10 +140,10 @@ def main():
         #    within a millisecond or two, like a USB adapter set to a low latency (4 ms leaves room for a
         #    busy machine; the physics run below keeps the real robot's default of 16 ms).
         cfg = load_hardware_config(port=emu.port, latency_timer_ms=4.0)
-        dry_run(cfg)
+        dry_run(cfg, scope)
         assert not emu.goal_log(), "a dry run must not send goals"
-        fault_run(cfg, emu)
-    physics_run(out)
+        fault_run(cfg, emu, scope)
+    physics_run(out, scope)
     print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
 
 

@@ -15,6 +15,7 @@ What you learn:
      along the testbed beside R_a like fig. 12.
 
 Run:  python tutorials/10_adaptive_impedance.py --out results/tutorial_10          (reduced scope, ~30 s)
+      python tutorials/10_adaptive_impedance.py --out results/tutorial_10 --quick  (shorter still: what the tests run)
       python tutorials/10_adaptive_impedance.py --out results/tutorial_10 --full   (5 runs, full length: hours)
       python tutorials/10_adaptive_impedance.py --out DIR --from COMPARE_DIR         (figures of an earlier compare)
 The comparison from a shell, in the repository root:
@@ -24,6 +25,7 @@ The comparison from a shell, in the repository root:
 
 import argparse
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -44,8 +46,25 @@ from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
 OUT_DIR = "results/tutorial_10"
 SETS = "position,impedance+inclination,adaptive_impedance+inclination"
 SCENARIOS = ("flat", "slope_20", "testbed")
-QUICK_RUNS, QUICK_DURATION_S = 1, 3.0
 ADAPTIVE = "adaptive_impedance + inclination"
+
+
+@dataclass(frozen=True)
+class Scope:
+    """How much the tutorial simulates: the testbed run of step 2 (s of simulated time), and compare's runs per
+    controller set and scenario, their length (s of simulated time; None: each scenario's own) and whether compare
+    draws its own figures. DEFAULT is the reduced scope the script runs without flags; FULL (--full) the 5-run,
+    full-length comparison; QUICK (--quick) every step shorter still."""
+
+    testbed_s: float = 7.0
+    runs: int = 1
+    duration_s: float | None = 3.0
+    plots: bool = False
+
+
+DEFAULT = Scope()
+FULL = Scope(runs=5, duration_s=None, plots=True)
+QUICK = Scope(testbed_s=4.0, duration_s=2.5)
 
 
 def analyse(out: Path):
@@ -69,16 +88,17 @@ def analyse(out: Path):
           f"{bad.exit_code}: {bad.output.strip()}")
 
 
-def what_it_sees(out: Path):
+def what_it_sees(out: Path, testbed_s: float):
     """2. One run from the flat pad into segment A: the schedule softens as the front feet reach the blocks."""
     p = registry.load("adaptive_impedance").Params()
-    sc = load_scenario("testbed", ["controller.leg=adaptive_impedance", "duration_s=7"])
+    sc = load_scenario("testbed", ["controller.leg=adaptive_impedance", f"duration_s={testbed_s:g}"])
     r = run_scenario(sc)
     s = r.series
     x = s["body_pos_m"][:, 0]
     soft = np.flatnonzero(s["c_virt_n_per_m"] < 0.5 * (p.c_soft_n_per_m + p.c_stiff_n_per_m))
     where = f"x0 = {x[soft[0]]:.2f} m" if soft.size else "not within the run"
-    print(f"testbed, 7 s: {r.status}; c_virt from {s['c_virt_n_per_m'][0]:.0f} to {s['c_virt_n_per_m'][-1]:.0f} N/m, "
+    print(f"testbed, {testbed_s:g} s: {r.status}; c_virt from {s['c_virt_n_per_m'][0]:.0f} to "
+          f"{s['c_virt_n_per_m'][-1]:.0f} N/m, "
           f"half-way at {where} (segment A starts at x0 = {r.segments['A'][0]:.2f} m; the front feet lead "
           "the body centre by about 0.25 m)")
     plot_stiffness_schedule({ADAPTIVE: [s]}, out / "10_schedule_first_steps.png",
@@ -88,12 +108,15 @@ def what_it_sees(out: Path):
                             title="adaptive impedance entering segment A")
 
 
-def compare(out: Path, full: bool) -> Path:
+def compare(out: Path, scope: Scope) -> Path:
     """3. `weaver compare` in this process through click's test runner (the shell command of the docstring)."""
     folder = out / "compare"
     args = ["compare", *SCENARIOS, "--controllers", SETS, "--out", str(folder), "--overwrite", "--workers", "2"]
-    args += ["--runs", "5"] if full else ["--runs", str(QUICK_RUNS), "--duration", str(QUICK_DURATION_S),
-                                          "--no-plots"]
+    args += ["--runs", str(scope.runs)]
+    if scope.duration_s is not None:
+        args += ["--duration", str(scope.duration_s)]
+    if not scope.plots:
+        args += ["--no-plots"]
     print("weaver " + " ".join(args))
     result = CliRunner().invoke(weaver_cli, args, catch_exceptions=False)
     print(result.output[-4000:])
@@ -152,17 +175,22 @@ def report(folder: Path, out: Path):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    parser.add_argument("--full", action="store_true", help="the 5-run, full-length comparison (hours)")
+    size = parser.add_mutually_exclusive_group()
+    size.add_argument("--full", action="store_true", help="the 5-run, full-length comparison (hours)")
+    size.add_argument("--quick", action="store_true",
+                      help="every step with a shorter testbed run and shorter compare runs, in about two thirds "
+                           "of the default's time (what the test suite runs); the numbers then mean little")
     parser.add_argument("--from", dest="from_dir", default=None, help="only the report of an earlier compare folder")
     a = parser.parse_args()
+    scope = FULL if a.full else QUICK if a.quick else DEFAULT
     out = Path(a.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     if a.from_dir:
         report(Path(a.from_dir), out)
         return
     analyse(out)
-    what_it_sees(out)
-    report(compare(out, a.full), out)
+    what_it_sees(out, scope.testbed_s)
+    report(compare(out, scope), out)
     print(f"wrote {sorted(p.name for p in out.glob('10_*.png'))} to {out}")
 
 
