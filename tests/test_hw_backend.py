@@ -21,7 +21,7 @@ from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import CommunicationLost, HardwareFault, NonFiniteGoal, SafetyStop, StartRefused
 from weaver_sandbox.hardware.tools import probe_bus
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 #: Comm window of tests about following, not losing, the bus: load 19 starved the emulator > 0.3 s.
 LOAD_WINDOW_S = 2.0

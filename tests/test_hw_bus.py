@@ -8,7 +8,7 @@ from weaver_sandbox.hardware.bus import TICK_BLOCK_BYTES
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import SafetyStop
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 
 def test_payload_the_sdk_would_send_unstuffed_is_refused():

@@ -17,7 +17,7 @@ from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 from weaver_sandbox.hardware.tools import probe_bus
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 BASE = load_hardware_config()
 

@@ -14,7 +14,7 @@ from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind, parse_faul
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 from weaver_sandbox.hardware.protocol import Addr, StatusError
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 CFG = load_hardware_config()
 IDS = [int(i) for i in CFG.id_array().ravel()]

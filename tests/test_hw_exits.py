@@ -25,7 +25,7 @@ from weaver_sandbox.hardware.loop import StanceRamp, run_loop
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import StartRefused
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 BASE = load_hardware_config()
 

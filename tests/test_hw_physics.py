@@ -21,7 +21,7 @@ from weaver_sandbox.hardware.emulator.servo import EmulatedServo, ServoSetup
 from weaver_sandbox.hardware.protocol import Addr
 from weaver_sandbox.studies.bus_comparison import compare, run_direct, run_through_bus
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 CFG = load_hardware_config()
 

@@ -15,7 +15,7 @@ from weaver_sandbox.hardware.safety import (
     ticks_within,
 )
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 LOWER = np.full((6, 5), -1.0)
 UPPER = np.full((6, 5), 1.0)

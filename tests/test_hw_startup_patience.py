@@ -8,7 +8,7 @@ from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import CommunicationLost
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock: runs with the other test process paused
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 
 def test_start_up_waits_for_a_late_servo_that_the_run_would_not_wait_for():
