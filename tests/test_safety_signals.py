@@ -96,3 +96,26 @@ def test_sigterm_to_a_sweep_exits_143_and_keeps_finished_runs(tmp_path):
     done = len(list((out / "runs").glob("*.json")))
     res = CliRunner().invoke(main, ["sweep", str(sweep_file), "--workers", "1", "--no-plots", "--out", str(out)])
     assert res.exit_code == 0 and f"{done} done before" in res.output, res.output
+
+
+def test_a_ctrl_c_out_of_nested_python_source_still_exits_130(tmp_path):
+    """CPython marks a KeyboardInterrupt that leaves a nested ``PyRun_*`` call (C code running Python source)
+    as unhandled, and a ``python -m`` process then kills itself with SIGINT at exit (status -2) although the
+    command caught the interrupt and chose 130; seen in about 4 % of SIGINTs sent as PyBullet loads."""
+    out = tmp_path / "x"
+    (tmp_path / "ki_probe.py").write_text(
+        "import ctypes\n"
+        "from weaver_sandbox.studies import runner\n"
+        "def run_scenario(*args, **kwargs):\n"
+        "    ctypes.pythonapi.PyRun_SimpleString(b'raise KeyboardInterrupt')  # marks, prints, swallows it\n"
+        "    raise KeyboardInterrupt  # the Ctrl-C the command handles\n"
+        "runner.run_scenario = run_scenario\n"
+        "import sys\n"
+        f"sys.argv = ['weaver', 'run', 'flat', '--no-plots', '--out', {str(out)!r}]\n"
+        "from weaver_sandbox.entry import main\n"
+        "main()\n", encoding="utf-8")
+    env = os.environ | {"PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}
+    proc = subprocess.run([sys.executable, "-m", "ki_probe"], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == EXIT_SIGINT, (proc.returncode, proc.stderr[-2000:])
+    assert proc.stderr.strip().splitlines()[-1].startswith("interrupted (Ctrl-C): nothing written")
+    assert not out.exists()

@@ -13,6 +13,10 @@ def main() -> None:
     try:
         from weaver_sandbox.cli import main as cli_main
     except KeyboardInterrupt:
+        import ctypes  # CPython's "unhandled Ctrl-C" mark, as cli.common.forget_handled_interrupt clears it
+
+        if sys.implementation.name == "cpython":
+            ctypes.pythonapi.PyRun_SimpleString(b"pass")
         print("interrupted (Ctrl-C): nothing written", file=sys.stderr)
         sys.exit(130)
     cli_main()
