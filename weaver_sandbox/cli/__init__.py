@@ -77,9 +77,8 @@ class LazyGroup(click.Group):
             if not isinstance(exc.__cause__, KeyboardInterrupt):
                 click.echo("Aborted!", err=True)
                 sys.exit(1)
-            from weaver_sandbox.cli.common import EXIT_SIGINT, forget_handled_interrupt
+            from weaver_sandbox.cli.common import EXIT_SIGINT
 
-            forget_handled_interrupt()
             click.echo("interrupted (Ctrl-C)", err=True)
             sys.exit(EXIT_SIGINT)
         except click.ClickException as exc:

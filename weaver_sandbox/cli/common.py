@@ -4,11 +4,9 @@ checked before anything runs, and the exit status of an interrupted command."""
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import functools
 import os
 import signal
-import sys
 from collections.abc import Iterator
 
 import click
@@ -96,19 +94,6 @@ def out_folder_option(*, dest: str = "out_dir", **kwargs):
     return decorate
 
 
-def forget_handled_interrupt() -> None:
-    """Clear CPython's process-wide "unhandled Ctrl-C" mark once the sandbox has handled a Ctrl-C.
-
-    A KeyboardInterrupt that leaves a nested ``PyRun_*`` call (C code running Python source) sets that
-    mark even when Python code further up catches it; at exit CPython then kills itself with SIGINT
-    (status -2) instead of ending with the ``sys.exit(130)`` the command chose. Any later ``PyRun_*``
-    call clears it. Seen in about 4 % of SIGINTs sent as PyBullet loads (docs/decisions.md).
-    """
-    if sys.implementation.name == "cpython":
-        with contextlib.suppress(AttributeError, OSError):
-            ctypes.pythonapi.PyRun_SimpleString(b"pass")
-
-
 @contextlib.contextmanager
 def interrupt_exit_status():
     """Run a command so that Ctrl-C ends it with :data:`EXIT_SIGINT` (130) and SIGTERM with
@@ -134,7 +119,6 @@ def interrupt_exit_status():
     try:
         yield
     except KeyboardInterrupt as exc:
-        forget_handled_interrupt()
         kept = getattr(exc, "kept", None)
         word = "terminated (SIGTERM)" if received else "interrupted (Ctrl-C)"
         click.echo(f"{word}: {kept}" if kept else word, err=True)
