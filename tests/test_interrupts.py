@@ -306,3 +306,66 @@ def test_the_watchdog_alone_ends_a_worker_whose_parent_was_killed(tmp_path):
     finally:
         if alive(pid):
             os.kill(pid, signal.SIGKILL)
+
+
+CTRL_C_DURING_SPAWN = """
+import multiprocessing, multiprocessing.util as util, os, signal, sys
+from weaver_sandbox.studies.batch import workers
+
+real_spawn = util.spawnv_passfds
+
+def spawn_then_ctrl_c(*args, **kwargs):  # a Ctrl-C to the process group just after the worker's exec
+    pid = real_spawn(*args, **kwargs)
+    os.killpg(0, signal.SIGINT)
+    return pid
+
+pool = workers.WorkerPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                  initializer=workers.init_worker, initargs=(os.getpid(), {}))
+util.spawnv_passfds = spawn_then_ctrl_c  # after the pool's resource tracker started: the worker's spawn
+try:
+    pool.submit(os.getpid)
+    print("lost", flush=True)
+except KeyboardInterrupt:
+    util.spawnv_passfds = real_spawn
+    procs = list(pool._processes.values())
+    worker_pid = pool.submit(os.getpid).result(timeout=120)
+    print("raised", len(procs), worker_pid == procs[0].pid, flush=True)
+    pool.shutdown(wait=True)
+    print("exitcode", procs[0].exitcode, flush=True)
+"""
+
+
+def test_a_ctrl_c_while_a_worker_is_spawned_is_raised_after_the_spawn_not_lost(tmp_path):
+    """Before: the parent ignored SIGINT while it spawned a worker, and a Ctrl-C in those milliseconds
+    was dropped ("lost"). Now it comes out of ``submit`` once the worker is the pool's; the worker,
+    which got the same Ctrl-C in its start-up, starts, runs work and ends normally."""
+    env = os.environ | {"PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.run([sys.executable, "-c", CTRL_C_DURING_SPAWN], capture_output=True, text=True, env=env,
+                          timeout=LONG_S, start_new_session=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["raised", "1", "True", "exitcode", "0"], proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_sigint_deferred_holds_a_ctrl_c_to_the_end_of_the_block_and_puts_everything_back():
+    from weaver_sandbox.studies.batch.workers import sigint_deferred
+
+    script = ("import os, signal\n"
+              "from weaver_sandbox.studies.batch.workers import sigint_deferred\n"
+              "try:\n"
+              "    with sigint_deferred():\n"
+              "        os.kill(os.getpid(), signal.SIGINT)\n"
+              "        print('held', flush=True)\n"
+              "    print('lost', flush=True)\n"
+              "except KeyboardInterrupt:\n"
+              "    print('raised', flush=True)\n"
+              "print(signal.getsignal(signal.SIGINT) is signal.default_int_handler,\n"
+              "      signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []))\n")
+    env = os.environ | {"PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=LONG_S)
+    assert proc.stdout.split() == ["held", "raised", "True", "False"], proc.stdout + proc.stderr
+    before = signal.getsignal(signal.SIGINT)
+    with sigint_deferred():  # no Ctrl-C: nothing raised, handler and mask as they were
+        pass
+    assert signal.getsignal(signal.SIGINT) is before
+    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])

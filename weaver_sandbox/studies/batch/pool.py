@@ -15,6 +15,7 @@ import concurrent.futures as cf
 import concurrent.futures.process as cf_process
 import contextlib
 import functools
+import multiprocessing
 import os
 import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 
 from weaver_sandbox.core.plugins import import_target
 from weaver_sandbox.studies.batch.spec import RunRecord, RunSpec, execute_run
-from weaver_sandbox.studies.batch.workers import WorkerContext, init_worker
+from weaver_sandbox.studies.batch.workers import WorkerPoolExecutor, init_worker
 
 #: The plug-in registries whose run-time registrations every worker restores (add one per line).
 REGISTRIES = (
@@ -97,8 +98,8 @@ def make_pool(workers: int | None = None, scheduler: str | None = None, *,
         return Pool(SerialExecutor(), "1 process (serial)", 1, lambda: None, lambda: None)
     # spawn: the parent may hold threads (progress bar) and imported state; workers start clean, deaf
     # to Ctrl-C (the parent's to handle) and die with the parent (workers.py).
-    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=WorkerContext(),
-                                  initializer=init_worker, initargs=(os.getpid(), snapshots))
+    pool = WorkerPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                              initializer=init_worker, initargs=(os.getpid(), snapshots))
     return Pool(pool, f"{workers} local worker processes", max(4, 2 * workers),
                 functools.partial(stop_pool, pool), functools.partial(stop_pool, pool, interrupted=True))
 
