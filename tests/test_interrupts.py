@@ -364,8 +364,7 @@ def test_sigint_deferred_holds_a_ctrl_c_to_the_end_of_the_block_and_puts_everyth
     env = os.environ | {"PYTHONPATH": os.pathsep.join(sys.path)}
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=LONG_S)
     assert proc.stdout.split() == ["held", "raised", "True", "False"], proc.stdout + proc.stderr
-    before = signal.getsignal(signal.SIGINT)
+    before = signal.getsignal(signal.SIGINT), signal.pthread_sigmask(signal.SIG_BLOCK, [])
     with sigint_deferred():  # no Ctrl-C: nothing raised, handler and mask as they were
         pass
-    assert signal.getsignal(signal.SIGINT) is before
-    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    assert (signal.getsignal(signal.SIGINT), signal.pthread_sigmask(signal.SIG_BLOCK, [])) == before
