@@ -12,6 +12,7 @@ tell a dead port from a servo that does not answer.
 
 from __future__ import annotations
 
+import select
 import termios
 import time
 from collections.abc import Callable
@@ -59,8 +60,9 @@ class BusPort(sdk.PortHandler):
     """dynamixel-sdk's PortHandler with a per-port latency timer and a short blocking read.
 
     The SDK's ``LATENCY_TIMER`` is a module constant; here it is ``latency_timer_ms`` (ms) of this
-    port. Reads block up to ``read_poll_s`` (s) instead of spinning, which frees the CPU (and the
-    GIL, for an emulator in the same process) while a status packet is on its way.
+    port. A read waits for its bytes in the kernel until the packet's deadline (see :meth:`readPort`)
+    and then blocks at most ``read_poll_s`` (s) more, instead of spinning, which frees the CPU (and
+    the GIL, for an emulator in the same process) while a status packet is on its way.
     """
 
     def __init__(self, port_name: str, latency_timer_ms: float, read_poll_s: float = 0.001) -> None:
@@ -79,6 +81,17 @@ class BusPort(sdk.PortHandler):
         self.packet_start_time = self.getCurrentTime()
         self.packet_timeout = max(self.tx_time_per_byte * packet_length + 2.0 * self.latency_timer_ms + 2.0,
                                   self.min_timeout_ms)
+
+    def readPort(self, length):  # noqa: N802 -- SDK name
+        """Up to ``length`` bytes. While fewer are waiting, first wait in one ``select`` (GIL released)
+        until more arrive or the packet's deadline (start + timeout, ms) passes, instead of the SDK's
+        loop of reads that each block ``read_poll_s``: that loop took and dropped the GIL every
+        millisecond, and on a loaded host an emulator thread in the same process then lost every race
+        for it (up to 0.8 s without one packet answered; docs/decisions.md)."""
+        left_s = (self.packet_start_time + self.packet_timeout - self.getCurrentTime()) * 1e-3
+        if left_s > 0 and self.ser.in_waiting < length:
+            select.select([self.ser.fileno()], [], [], left_s)
+        return super().readPort(length)
 
 
 def open_port(name: str, baud_rate: int, latency_timer_ms: float, read_poll_s: float = 0.001) -> BusPort:
