@@ -15,6 +15,9 @@ from weaver_sandbox.config.scenario import load_scenario
 def test_yaml_1_2_floats_without_a_dot_are_numbers():
     assert load_yaml_text("a: 1e-05\nb: 1e9\nc: -2E+3\nd: 1.5e-3\ne: 10\nf: '1e3'\n") == {
         "a": 1e-05, "b": 1e9, "c": -2000.0, "d": 1.5e-3, "e": 10, "f": "1e3"}
+    # ... and with a dot but no sign in the exponent (YAML 1.1 read these as strings too)
+    assert load_yaml_text("a: 1.5e0\nb: [-1.7e308, 1.7e308]\nc: .5e3\nd: 1.e3\ne: e5\nf: 1.5\n") == {
+        "a": 1.5, "b": [-1.7e308, 1.7e308], "c": 500.0, "d": 1000.0, "e": "e5", "f": 1.5}
     sc = load_scenario("flat", ["duration_s=1e1", "command.forward_mps=5e-2"])
     assert sc.duration_s == 10.0 and sc.command.forward_mps == 0.05
 
@@ -46,7 +49,10 @@ def test_alias_bomb_is_refused_at_once(tmp_path):
 @pytest.mark.parametrize("text, problem", [
     ("a: " + "[" * 200 + "]" * 200 + "\n", "nested deeper than"),
     ("a: &r [1, *r]\n", "recursive alias"),
-    ("a: " + "9" * 5000 + "\n", "unreadable value"),
+    ("a: " + "9" * 5000 + "\n", "line 1, column 4: .*an integer of 5000 digits"),
+    ("[a]: 1\n", "line 1, column 1: .*a mapping key must be a plain value, not a list"),
+    ("? [a, b]\n: 1\n", "a mapping key must be a plain value, not a list"),
+    ("terrain:\n  {a: 1}: 1\n", "line 2, column 3: .*not a mapping"),
 ])
 def test_hostile_files_are_one_bounded_line(tmp_path, text, problem):
     path = tmp_path / "bad.yaml"

@@ -65,8 +65,8 @@ _MERGE_TAG = "tag:yaml.org,2002:merge"
 
 class _UniqueKeyLoader(yaml.SafeLoader):
     """yaml.SafeLoader that rejects duplicate mapping keys instead of keeping the last one, accepts
-    merge keys (``<<: *base``; explicit keys override merged ones) and reads YAML 1.2 floats without
-    a dot (``1e-05``, ``1e9``) as numbers."""
+    merge keys (``<<: *base``; explicit keys override merged ones), reads YAML 1.2 floats with an
+    exponent (``1e-05``, ``1e9``, ``1.5e0``) as numbers and refuses keys that are lists or mappings."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
         seen: set = set()
@@ -74,14 +74,35 @@ class _UniqueKeyLoader(yaml.SafeLoader):
             if key_node.tag == _MERGE_TAG:
                 continue
             key = self.construct_object(key_node, deep=True)
+            if isinstance(key, (list, dict)):  # `[a]: 1`, `? [a, b]`, `{a: 1}: 1`: no key of any file
+                kind = "list" if isinstance(key, list) else "mapping"
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"a mapping key must be a plain value, not a {kind}", key_node.start_mark)
             if key in seen:
                 raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
 
 
+    def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
+        """An integer, refused past :data:`MAX_INT_DIGITS` digits (Python's own limit would answer
+        with a hint about ``sys.set_int_max_str_digits`` and no position)."""
+        digits = sum(c.isdigit() for c in str(node.value))
+        if digits > MAX_INT_DIGITS:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"an integer of {digits} digits (at most {MAX_INT_DIGITS})", node.start_mark)
+        return super().construct_yaml_int(node)
+
+
+#: Most digits of an integer in a file (Python refuses to convert more than 4300 by default).
+MAX_INT_DIGITS = 4000
+
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _UniqueKeyLoader.construct_yaml_int)
+# YAML 1.2 floats with an exponent that YAML 1.1 reads as strings: no dot (1e-05, 1e9) or no sign in
+# the exponent (1.5e0, 1.7e308, .5e3).
 _UniqueKeyLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789"))
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"), list("-+0123456789."))
 
 
 def _check_bounds(text: str) -> None:
