@@ -31,7 +31,10 @@ from weaver_sandbox.cli.compare import leg_and_posture
               help="Results folder (default results/run/<scenario>); a folder holding anything else is refused.")
 @overwrite_option
 @click.option("--gui", is_flag=True, help="Show the PyBullet window (needs a display).")
-@click.option("--video", type=click.Path(dir_okay=False), default=None, help="Render the run to an MP4 or GIF file.")
+@click.option("--video", type=click.Path(dir_okay=False), default=None,
+              help="Render the run to an MP4 or GIF file, outside --out, in an existing folder. An existing file "
+                   "is kept unless --overwrite is given, which then also replaces an earlier video (a file of "
+                   "the same format) at this path.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG plots.")
 def run(scenario, controller, inclination, seed, duration_s, sets, out_dir, overwrite, gui, video, no_plots):
     """Run SCENARIO (a built-in name like 'flat' or a YAML file) and write the resolved scenario,
@@ -42,24 +45,28 @@ def run(scenario, controller, inclination, seed, duration_s, sets, out_dir, over
     controller, inclination = leg_and_posture(controller, inclination)
     sc = load_scenario_or_exit(scenario, run_overrides(controller, inclination, seed, duration_s, sets))
     out_dir = checked_out_dir(out_dir or f"results/run/{sc.name}", overwrite)
-    recorder = _video_recorder(video) if video else None
+    recorder = _video_recorder(video, overwrite, out_dir) if video else None
     with kept_on_interrupt(out_dir):
         with tick_progress(f"{sc.name}") as on_tick:
             try:
                 result = run_scenario(sc, gui=gui, on_tick=on_tick, frame_hook=recorder)
             except ValueError as exc:  # plug-in parameters are validated when the stack is built
                 raise UserInputError(f"{scenario}: {exc}") from None
-        if recorder is not None:
-            recorder.save()
         save_run(result, out_dir, plots=not no_plots)
+        if recorder is not None:
+            try:
+                recorder.save()
+            except ValueError as exc:  # e.g. a file appeared at --video during the run: kept, never replaced
+                raise UserInputError(f"--video: {exc}; results in {out_dir}") from None
     print_metrics_table({f"{sc.name} [{result.status}]": result.metrics})
     click.echo(f"results in {out_dir}")
 
 
-def _video_recorder(path: str):
-    from weaver_sandbox.io.video import VideoRecorder
+def _video_recorder(path: str, overwrite: bool, out_dir):
+    """The --video recorder, its path checked before the run (:func:`weaver_sandbox.io.video.check_video_path`)."""
+    from weaver_sandbox.io.video import VideoRecorder, check_video_path
 
     try:
-        return VideoRecorder(path)
+        return VideoRecorder(check_video_path(path, overwrite=overwrite, out_dir=out_dir), overwrite=overwrite)
     except ValueError as exc:
         raise UserInputError(str(exc)) from None

@@ -10,6 +10,11 @@ Use as the runner's ``frame_hook``::
 the robot's base from ``distance_m`` at a fixed ``yaw_deg`` / ``pitch_deg`` (world frame), following its
 position, not its orientation. ``.gif`` needs Pillow, ``.mp4`` the optional ``imageio-ffmpeg`` (else
 ValueError at construction); :meth:`save` writes a temporary file and renames it into place.
+
+:func:`check_video_path` checks a video path before a run (the ``weaver run --video`` rule for one
+output file): the folder must exist and be writable, the name must fit, an existing file is kept
+unless ``overwrite`` and then replaced only if it is a video of that format, never a folder or device,
+never inside the results folder.
 """
 
 from __future__ import annotations
@@ -21,6 +26,96 @@ from pathlib import Path
 import numpy as np
 
 FORMATS = (".gif", ".mp4")
+#: Folders of the kernel's and devices' pseudo files: a video written there is lost or harmful.
+SYSTEM_DIRS = ("/dev", "/proc", "/sys")
+#: The stem is cut to this many bytes in the temporary file's name, so a name that fits NAME_MAX also has
+#: a temporary sibling that fits (``.<stem>.<pid>.partial<suffix>``).
+_TMP_STEM_MAX = 120
+
+
+class VideoPathError(ValueError):
+    """A --video path that must not be written (one line, naming the path and the problem)."""
+
+
+def _tmp_name(path: Path, pid: int | None = None) -> Path:
+    stem = os.fsencode(path.stem)[:_TMP_STEM_MAX].decode(errors="ignore")
+    return path.with_name(f".{stem}.{os.getpid() if pid is None else pid}.partial{path.suffix.lower()}")
+
+
+def _looks_like(path: Path, suffix: str) -> bool:
+    """Whether the file at ``path`` starts like a GIF (``GIF8``) or an MP4 (``ftyp`` box)."""
+    with open(path, "rb") as f:
+        head = f.read(12)
+    return head.startswith(b"GIF8") if suffix == ".gif" else head[4:8] == b"ftyp"
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    for a in {Path(os.path.abspath(path)), Path(os.path.realpath(path))}:
+        for b in {Path(os.path.abspath(folder)), Path(os.path.realpath(folder))}:
+            if a == b or b in a.parents:
+                return True
+    return False
+
+
+def _short(path, keep: int = 100) -> str:
+    """``path`` for a one-line message: a long one keeps its start and end around '...'."""
+    text = os.fspath(path)
+    return text if len(text) <= keep else f"{text[: keep - 30]}...{text[-27:]}"
+
+
+def _path_problem(path: Path, overwrite: bool, out_dir) -> str | None:
+    if out_dir is not None and (_inside(path, Path(out_dir)) or _inside(Path(out_dir), path)):
+        return (f"is inside --out {_short(out_dir)} (or is it, or holds it); the results folder holds only the "
+                "run's own files: write the video beside it")
+    suffix = path.suffix.lower()
+    if suffix not in FORMATS:
+        return f"unsupported format {suffix[:20] or '(none)'!r}; use .gif or .mp4"
+    parent = Path(os.path.abspath(path)).parent
+    real_parent = Path(os.path.realpath(parent))
+    for base in SYSTEM_DIRS:
+        if real_parent == Path(base) or Path(base) in real_parent.parents:
+            return f"is in {base}, a system folder of pseudo files; write the video to an ordinary folder"
+    if not parent.is_dir():
+        what = "is not a folder" if os.path.lexists(parent) else "does not exist"
+        return f"folder {parent} {what}; create it first"
+    name_max = os.pathconf(parent, "PC_NAME_MAX") if hasattr(os, "pathconf") else 255
+    if len(os.fsencode(path.name)) > name_max:
+        return f"file name is too long ({len(os.fsencode(path.name))} bytes, at most {name_max})"
+    if os.path.lexists(path):
+        if path.is_symlink() or not path.is_file():
+            return "exists and is not a regular file; name a new file"
+        if not overwrite:
+            return "exists; pass --overwrite to replace an earlier video, or choose another name"
+        if not _looks_like(path, suffix):
+            kind = "a GIF" if suffix == ".gif" else "an MP4"
+            return f"exists and is not {kind} video; --overwrite replaces only an earlier video, choose another name"
+    probe = _tmp_name(path)
+    try:
+        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except OSError as exc:
+        return f"cannot write in {parent}: {exc.strerror or exc}"
+    os.close(fd)
+    os.unlink(probe)
+    return None
+
+
+def check_video_path(path: str | os.PathLike, *, overwrite: bool = False, out_dir=None,
+                     option: str = "--video") -> Path:
+    """Check, before anything runs, that a video may be written at ``path``; return it (``~`` expanded).
+
+    Refused (:class:`VideoPathError`, one line): a format other than .gif/.mp4, a path inside (or equal
+    to) ``out_dir``, a folder in /dev, /proc or /sys, a parent folder that does not exist (it is not
+    created), a name longer than the file system allows, an existing folder/device/link, an existing
+    file unless ``overwrite`` (and then only a video of the same format), a folder that cannot be written.
+    """
+    p = Path(os.path.expanduser(os.fspath(path)))
+    try:
+        problem = _path_problem(p, overwrite, out_dir)
+    except OSError as exc:
+        problem = f"cannot check it: {exc.strerror or exc}"
+    if problem:
+        raise VideoPathError(f"{option} {_short(path)}: {problem}")
+    return p
 
 
 def _have_ffmpeg() -> bool:
@@ -36,13 +131,15 @@ class VideoRecorder:
 
     ``every``: grab every k-th control tick (default 4: 9.5 frames/s of simulated time at 38 Hz);
     ``fps``: playback rate (default: real time, ``control_rate / every`` once known, else 10);
-    ``width``/``height`` in pixels (multiples of 16 keep H.264 from rescaling).
+    ``width``/``height`` in pixels (multiples of 16 keep H.264 from rescaling); ``overwrite=False``: a
+    file found at ``path`` when saving is kept (:meth:`save` raises VideoPathError naming the temporary file).
     """
 
     def __init__(self, path: str | os.PathLike, *, every: int = 4, width: int = 320, height: int = 240,
                  fps: float | None = None, distance_m: float = 1.3, yaw_deg: float = 35.0, pitch_deg: float = -25.0,
-                 fov_deg: float = 60.0) -> None:
+                 fov_deg: float = 60.0, overwrite: bool = True) -> None:
         self.path = Path(path)
+        self.overwrite = bool(overwrite)  # False: save() never replaces a file that appeared at ``path``
         suffix = self.path.suffix.lower()
         if suffix not in FORMATS:
             raise ValueError(f"video file {self.path}: unsupported format {suffix or '(none)'!r}; use .gif or .mp4")
@@ -112,8 +209,7 @@ class VideoRecorder:
         if self._writer is None:
             import imageio.v2 as imageio
 
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._tmp = self.path.with_name(f".{self.path.stem}.{os.getpid()}.partial.mp4")
+            self._tmp = _tmp_name(self.path)
             self._writer = imageio.get_writer(self._tmp, format="FFMPEG", fps=self.playback_fps(), codec="libx264",
                                               quality=7, macro_block_size=16, ffmpeg_log_level="error")
         return self._writer
@@ -124,24 +220,46 @@ class VideoRecorder:
         if self.n_frames == 0:
             self.discard()
             raise ValueError(f"video file {self.path}: no frames were recorded")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         if self.format == ".gif":
-            tmp = self.path.with_name(f".{self.path.stem}.{os.getpid()}.partial.gif")
+            tmp = _tmp_name(self.path)
             try:
                 ms = max(20, int(round(1000.0 / self.playback_fps() / 10.0)) * 10)  # GIF delays are in 10 ms steps
                 self.frames[0].save(tmp, format="GIF", save_all=True, append_images=self.frames[1:], duration=ms,
                                     loop=0, optimize=False, disposal=1)
-                os.replace(tmp, self.path)
-            finally:
+                self._place(tmp)
+            except VideoPathError:
+                raise  # the run's video stays in tmp
+            except BaseException:
                 with contextlib.suppress(FileNotFoundError):
                     tmp.unlink()
+                raise
             self.frames = []
         else:
             self._writer.close()
             self._writer = None
-            os.replace(self._tmp, self.path)
-            self._tmp = None
+            tmp, self._tmp = self._tmp, None
+            self._place(tmp)
         return self.path
+
+    def _place(self, tmp: Path) -> None:
+        """Move the finished ``tmp`` to ``path``; without ``overwrite`` a file that appeared there meanwhile
+        is kept (hard link: no replace) and VideoPathError names ``tmp``, which keeps this run's video."""
+        if self.overwrite:
+            os.replace(tmp, self.path)
+            return
+        try:
+            os.link(tmp, self.path)
+        except FileExistsError:
+            pass
+        except OSError:  # no hard links on this file system
+            if not os.path.lexists(self.path):
+                os.replace(tmp, self.path)
+                return
+        else:
+            os.unlink(tmp)
+            return
+        raise VideoPathError(f"video file {_short(self.path)} appeared during the run and was kept; this run's "
+                             f"video is in {_short(tmp)}")
 
     def discard(self) -> None:
         """Drop the frames and any partial file (e.g. after an interrupted run)."""
