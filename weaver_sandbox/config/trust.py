@@ -98,8 +98,9 @@ def _built(key: str, name: str, build) -> list[tuple[str, str]]:
     """``build()`` run; any exception -> ``[(key, "plug-in NAME failed to build: Type: message")]``."""
     try:
         build()
-    except Exception as exc:  # noqa: BLE001 -- a user's plug-in may raise anything; it becomes one line
-        return [(key, f"plug-in {quoted(name)} failed to build: {type(exc).__name__}: {exc}")]
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a user's plug-in may raise anything; one line
+        why = f"it called sys.exit({exc.code!r})" if isinstance(exc, SystemExit) else f"{type(exc).__name__}: {exc}"
+        return [(key, f"plug-in {quoted(name)} failed to build: {why}")]
     return []
 
 

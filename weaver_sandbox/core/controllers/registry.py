@@ -9,6 +9,7 @@ parameters with defaults) and is built as ``cls(params, robot=..., dt_s=..., rng
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +28,11 @@ def _check_class(cls: type, shown: str) -> None:
     if kind not in KINDS:
         raise ValueError(f"controller plug-in {shown!r}: class {cls.__name__} must set kind to one of {KINDS}, "
                          f"got {kind!r}")
-    if not hasattr(cls, "Params"):
-        raise ValueError(f"controller plug-in {shown!r}: class {cls.__name__} must define a Params dataclass")
+    params = getattr(cls, "Params", None)
+    if not (isinstance(params, type) and dataclasses.is_dataclass(params)):
+        got = "none" if params is None else repr(params)[:80]
+        raise ValueError(f"controller plug-in {shown!r}: class {cls.__name__} must define a Params dataclass "
+                         f"(got {got})")
 
 
 #: The controller plug-ins of this process: built-ins, plus whatever is registered at import time.
