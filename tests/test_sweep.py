@@ -136,6 +136,14 @@ BAD = [
     ({"base": "flat", "random": {"count": 3, "params": {"gait.step_height_m": {"uniform": [0.06, 0.03]}}}},
      "random.params", "need lo < hi"),
     ("base: flat\ngrid: [1, 2\n", "line", "YAML syntax error"),
+    # counted before expanding: 30**8 points used to be built first (MemoryError traceback)
+    ({"base": "flat", "grid": {k: [0.5 + i / 100 for i in range(30)] for k in (
+        "terrain.friction", "command.forward_mps", "duration_s", "gait.step_height_m", "goal.distance_m",
+        "command.yaw_rate_rps", "sim.physics_rate_hz", "seed")}}, "", "expands to 656100000000 runs (limit 200000)"),
+    ({"base": "flat", "random": {"count": 2, "params": {"seed": {"integers": [0, 10**23]}}}},
+     "random.params.seed", "bounds must lie in"),
+    ({"base": "flat", "random": {"count": 2, "params": {"terrain.friction": {"uniform": [-1.7e308, 1.7e308]}}}},
+     "random.params.terrain.friction", "less than 1.7e308 apart"),
 ]
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import math
 import os
 import re
 from collections.abc import Sequence
@@ -118,10 +119,11 @@ def _expand(path: Path, spec: SweepFile, import_files: bool = True) -> list[Swee
     """The runs of the design in its fixed order, each scenario loaded (once per distinct overrides)."""
     from weaver_sandbox.config.scenario import ScenarioError, load_scenario
 
-    grid, rand = _grid_points(spec), _random_points(spec)
-    n_runs = len(spec.bases) * len(grid) * len(rand) * spec.seeds
+    n_grid = math.prod(len(values) for values in spec.grid.values())  # counted before anything is expanded
+    n_runs = len(spec.bases) * n_grid * (spec.random.count if spec.random is not None else 1) * spec.seeds
     if n_runs > MAX_RUNS:
         raise fail(path, "", f"expands to {n_runs} runs (limit {MAX_RUNS})")
+    grid, rand = _grid_points(spec), _random_points(spec)
     explicit_seed = "seed" in spec.swept_keys or any(t.partition("=")[0].strip() == "seed" for t in spec.set)
     targets = {base: str(_base_ref(base, path)) for base in spec.bases}
     points = [(base, {**g, **r}) for base in spec.bases for g in grid for r in rand]

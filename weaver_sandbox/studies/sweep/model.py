@@ -16,6 +16,8 @@ from weaver_sandbox.core.metrics import SUMMARY_KEYS
 DEFAULT_METRICS = ("distance_m", "mean_velocity_mps", "mean_power_w", "cot", "roll_var_rad2", "pitch_var_rad2")
 #: Most runs one sweep may expand to.
 MAX_RUNS = 200_000
+#: Bounds of ``integers`` draws (numpy's 64-bit generator; ``hi`` inclusive, so below the maximum).
+INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
 
 _KEY_RE = re.compile(r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$")
 Scalar = bool | int | float | str
@@ -72,6 +74,11 @@ class Distribution(_Strict):
                 raise ValueError(f"{kind}: need lo < hi (got [{lo}, {hi}])")
             if kind == "loguniform" and not lo > 0:
                 raise ValueError(f"loguniform: need lo > 0 (got {lo})")
+            if kind == "integers" and not (INT64_MIN <= lo and hi < INT64_MAX):
+                raise ValueError(f"integers: bounds must lie in [{INT64_MIN}, {INT64_MAX - 1}] (64-bit; "
+                                 f"got [{lo}, {hi}])")
+            if kind == "uniform" and not math.isfinite(hi - lo):
+                raise ValueError(f"uniform: need finite bounds less than 1.7e308 apart (got [{lo}, {hi}])")
         return self
 
     def sample(self, rng: np.random.Generator):
