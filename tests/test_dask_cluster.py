@@ -107,3 +107,15 @@ def test_sweep_on_a_cluster_started_by_hand_equals_local_workers(tmp_path, clust
     pids = {json.loads(p.read_text())["pid"] for p in (tmp_path / "dask" / "runs").glob("*.json")}
     assert os.getpid() not in pids  # the runs ran in the cluster's worker processes
     assert time.monotonic() - t0 < 600  # a bound, not a timing assertion: a hung cluster fails here
+
+
+@pytest.mark.parametrize("address", ["notaurl", "tcp://host-without-port"])
+def test_a_scheduler_that_is_not_an_address_is_one_line_and_exit_2(tmp_path, address):
+    """Before: distributed's ValueError ('missing port number in address') as a traceback."""
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["compare", "flat", "--duration", "0.5", "--runs", "1", "--no-plots",
+                                    "--scheduler", address, "--out", str(out)])
+    lines = [line for line in res.output.splitlines() if line.startswith("Error")]
+    assert res.exit_code == 2 and "Traceback" not in res.output, res.output
+    assert len(lines) == 1 and "not a scheduler address" in lines[0], res.output
+    assert not out.exists()

@@ -114,6 +114,9 @@ def _dask_pool(scheduler: str, snapshots: Mapping[str, Mapping[str, str]]) -> Po
         client = Client(scheduler, timeout="20s")
     except OSError as exc:  # unreachable (TimeoutError is an OSError)
         raise PoolError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
+    except (ValueError, TypeError) as exc:  # not an address: 'notaurl', 'tcp://host' without a port
+        raise PoolError(f"--scheduler {scheduler[:200]!r}: not a scheduler address such as tcp://host:8786 "
+                        f"({' '.join(str(exc).split())[:200]})") from None
     # every current and future worker restores the registrations before it runs anything
     client.register_worker_callbacks(functools.partial(restore_registrations, snapshots))
     n = sum(w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values())
