@@ -54,6 +54,7 @@ def compare(scenarios, runs, controllers, root_seed, duration_s, sets, workers, 
 
     try:
         check_batch_options(workers, root_seed)
+        batch.check_repeats("--runs", runs)
         csets = ex.parse_controller_sets(controllers)
         names = _scenario_names(scenarios)
         specs = ex.plan_comparison(list(scenarios), csets, runs, root_seed, duration_s, list(sets), names,

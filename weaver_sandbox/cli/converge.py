@@ -43,8 +43,7 @@ def converge(quick, reps, root_seed, workers, scheduler, out_dir, max_duration_s
         return _validate(root_seed, workers, scheduler, out_dir, max_duration_s)
     try:
         check_batch_options(workers, root_seed)
-        if reps < 2:
-            raise batch.ExperimentInputError(f"--reps must be >= 2 (the spread needs two runs), got {reps}")
+        batch.check_repeats("--reps", reps, minimum=2, why=" (the spread needs two runs)")
         _check_duration(max_duration_s)
         grid, study_cases = study.settings(quick), study.cases(quick)
         specs = study.plan_study(grid, study_cases, reps=reps, root_seed=root_seed, max_duration_s=max_duration_s)

@@ -51,8 +51,8 @@ def reproduce(full, runs, root_seed, workers, scheduler, out_dir, max_duration_s
 
     try:
         check_batch_options(workers, root_seed)
-        if runs is not None and runs < 1:
-            raise batch.ExperimentInputError(f"--runs must be >= 1, got {runs}")
+        if runs is not None:
+            batch.check_repeats("--runs", runs)
         if max_duration_s is not None and not max_duration_s > 0:
             raise batch.ExperimentInputError(f"--max-duration must be > 0 s, got {max_duration_s}")
         if record and max_duration_s is not None:

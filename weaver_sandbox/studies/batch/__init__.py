@@ -35,11 +35,13 @@ from weaver_sandbox.studies.batch.run_folder import (
 from weaver_sandbox.studies.batch.seeds import derive_seeds, run_seed
 from weaver_sandbox.studies.batch.spec import (
     KEPT_SERIES,
+    MAX_REPEATS,
     BatchGone,
     ExperimentInputError,
     RunRecord,
     RunSpec,
     check_controller,
+    check_repeats,
     check_specs,
     execute_run,
     place_specs,
@@ -67,8 +69,9 @@ from weaver_sandbox.studies.batch.tables import (
 
 __all__ = [
     "HEADLINE_METRICS", "KEPT_SERIES", "REGISTRIES", "SUMMARY_METRICS", "BatchGone", "DaskExtraMissing",
-    "ExperimentInputError",
-    "Pool", "PoolError", "RunRecord", "RunSpec", "SerialExecutor", "aggregate", "check_controller", "check_specs",
+    "ExperimentInputError", "MAX_REPEATS",
+    "Pool", "PoolError", "RunRecord", "RunSpec", "SerialExecutor", "aggregate", "check_controller", "check_repeats",
+    "check_specs",
     "completed", "controller_label", "csv_cell", "csv_text", "default_workers", "derive_seeds", "execute_run",
     "fmt_num", "fmt_stats", "fmt_statuses", "group_records", "make_pool", "markdown_table", "metric_stats",
     "ordered_metrics", "place_specs", "records_csv", "registry_snapshots", "restore_registrations", "run_many",

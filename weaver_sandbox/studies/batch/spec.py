@@ -138,6 +138,18 @@ def check_controller(scenario) -> None:
     stack_from_scenario(scenario, dt_s=scenario.sim.control_dt_s, rng=np.random.default_rng(0))
 
 
+#: Most seeded repetitions of one setting a batch command accepts (as many as a sweep file's ``seeds``).
+MAX_REPEATS = 10_000
+
+
+def check_repeats(option: str, n: int, minimum: int = 1, why: str = "") -> None:
+    """:class:`ExperimentInputError` unless ``minimum <= n <=`` :data:`MAX_REPEATS`; checked before any
+    run is planned (planning 10**20 repetitions would never end)."""
+    if not minimum <= n <= MAX_REPEATS:
+        shown = str(n) if len(str(n)) <= 30 else str(n)[:27] + "..."
+        raise ExperimentInputError(f"{option} must be {minimum}..{MAX_REPEATS}{why}, got {shown}")
+
+
 def check_specs(specs: Iterable[RunSpec]) -> None:
     """Validate every distinct scenario + overrides and build its controller stack, without simulating.
 

@@ -1,0 +1,29 @@
+"""Repetition counts are bounded before anything is planned: --runs / --reps beyond MAX_REPEATS (or below
+their minimum) are one line and exit 2 at once. Before: `compare --runs 99999999999999999999` planned
+for minutes without a line (killed at 120 s), `--runs 1000000` started two million runs."""
+
+import time
+
+import pytest
+from click.testing import CliRunner
+
+from weaver_sandbox.cli import main
+from weaver_sandbox.studies.batch import MAX_REPEATS
+
+
+@pytest.mark.parametrize("args, option", [
+    (["compare", "flat", "--duration", "0.5", "--no-plots", "--runs", "99999999999999999999"], "--runs"),
+    (["compare", "flat", "--duration", "0.5", "--no-plots", "--runs", str(MAX_REPEATS + 1)], "--runs"),
+    (["compare", "flat", "--duration", "0.5", "--no-plots", "--runs", "0"], "--runs"),
+    (["reproduce", "--max-duration", "0.5", "--runs", "99999999999999999999"], "--runs"),
+    (["converge", "--quick", "--reps", "99999999999999999999"], "--reps"),
+    (["converge", "--quick", "--reps", "1"], "--reps"),
+])
+def test_repetition_counts_out_of_range_are_one_line_and_exit_2_at_once(tmp_path, args, option):
+    out = tmp_path / "out"
+    t = time.monotonic()
+    res = CliRunner().invoke(main, [*args, "--out", str(out)])
+    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert res.exit_code == 2 and len(lines) == 1, res.output
+    assert f"{option} must be" in lines[0] and str(MAX_REPEATS) in lines[0] and len(lines[0]) < 200, lines[0]
+    assert time.monotonic() - t < 60 and not out.exists()
