@@ -70,3 +70,13 @@ def test_hostile_scenario_through_the_cli_exits_2(tmp_path):
     assert res.exit_code == 2 and len(lines) == 1 and "expands to more than" in lines[0], res.output
     res = CliRunner().invoke(main, ["run", "flat", "--set", "duration_s=" + "9" * 5000, "--out", str(tmp_path / "o")])
     assert res.exit_code == 2 and "Traceback" not in res.output and len(res.output) < 800, res.output
+
+
+@pytest.mark.parametrize("command", [["run"], ["sweep"], ["compare"]])
+def test_a_file_name_too_long_for_the_filesystem_is_one_short_line(tmp_path, command):
+    """Before: OSError [Errno 36] File name too long, as a traceback."""
+    name = str(tmp_path / ("a" * 300 + ".yaml"))
+    res = CliRunner().invoke(main, [*command, name, "--out", str(tmp_path / "out")])
+    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert res.exit_code == 2 and len(lines) == 1 and "Traceback" not in res.output, res.output
+    assert "unusable path: File name too long" in lines[0] and len(lines[0]) < 500, lines[0]

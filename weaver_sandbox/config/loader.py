@@ -29,7 +29,15 @@ def format_problems(file: str, problems: Sequence[tuple[str, str]], limit: int =
     """``FILE: KEY: PROBLEM; ...`` with at most ``limit`` problems, then ``(and N more problem(s))``."""
     parts = [f"{key}: {one_line(p)}" if key else one_line(p) for key, p in problems[:limit]]
     more = f" (and {len(problems) - limit} more problem(s))" if len(problems) > limit else ""
-    return f"{file}: " + "; ".join(parts) + more
+    return f"{clip_middle(str(file))}: " + "; ".join(parts) + more
+
+
+def clip_middle(text: str, limit: int = 300) -> str:
+    """``text`` shortened to ``limit`` characters by an ellipsis in the middle (a long path keeps both ends)."""
+    if len(text) <= limit:
+        return text
+    half = (limit - 3) // 2
+    return text[:half] + "..." + text[len(text) - (limit - 3 - half):]
 
 
 class ConfigError(ValueError):
@@ -181,8 +189,11 @@ def read_yaml_mapping(path: str | Path, *, what: str = "settings", shown: str | 
     def fail(key: str, problem: str) -> Exception:
         return error(shown, [(key, problem)])
 
-    if not path.is_file():
-        raise fail("", "no such file" if not path.exists() else "not a file")
+    try:
+        if not path.is_file():
+            raise fail("", "no such file" if not path.exists() else "not a file")
+    except OSError as exc:  # a name too long for the filesystem, a path through a file, ...
+        raise fail("", f"unusable path: {exc.strerror or type(exc).__name__}") from None
     try:
         data = load_yaml_text(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as exc:
