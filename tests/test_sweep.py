@@ -199,3 +199,48 @@ def test_truncated_run_file_is_run_again_not_counted_as_done(tmp_path):
     second = sw.run_sweep(s, out, workers=1, plots=False)
     assert second.complete and (second.ran, second.skipped) == (3, 1)
     assert json.loads(victim.read_text())["status"] == "completed"
+
+
+TINY = {"base": "flat", "set": ["duration_s=0.5"], "seeds": 2, "metrics": ["cot", "distance_m"]}
+
+
+def test_a_run_file_with_a_metric_that_is_not_a_number_is_run_again(tmp_path):
+    """Before: `metrics.cot: "x"` in a run file crashed the aggregation (ValueError traceback)."""
+    s = sw.load_sweep(write(tmp_path, TINY))
+    out = tmp_path / "out"
+    sw.run_sweep(s, out, workers=1, plots=False)
+    victim = sorted((out / "runs").glob("*.json"))[0]
+    record = json.loads(victim.read_text())
+    record["metrics"]["cot"] = "x"
+    victim.write_text(json.dumps(record))
+    again = sw.run_sweep(s, out, workers=1, plots=False)
+    assert (again.ran, again.skipped, [p.name for p in again.broken]) == (1, 1, [victim.name])
+    assert isinstance(json.loads(victim.read_text())["metrics"]["cot"], float)
+
+
+@pytest.mark.parametrize("edit", ["summary.csv", "sweep.csv", "design.json", "run file is a folder"])
+def test_a_rerun_refuses_to_overwrite_what_the_user_changed(tmp_path, edit):
+    """Before: a rerun replaced a user's edits of summary.csv / sweep.csv without a word, and a folder in
+    place of a run file ended in IsADirectoryError after the run."""
+    path = write(tmp_path, TINY)
+    out = tmp_path / "out"
+    args = ["sweep", str(path), "--workers", "1", "--no-plots", "--out", str(out)]
+    assert CliRunner().invoke(main, args).exit_code == 0
+    assert CliRunner().invoke(main, args).exit_code == 0  # an untouched folder reruns
+    if edit == "run file is a folder":
+        victim = sorted((out / "runs").glob("*.json"))[0]
+        victim.unlink()
+        victim.mkdir()
+        expected = f"runs/{victim.name} is not a file"
+    else:
+        victim = out / edit
+        victim.write_text(victim.read_text() + "MY EDIT\n")
+        expected = (f"{edit} was changed after weaver wrote it" if edit != "design.json"
+                    else "a design.json that is not a weaver sweep design")  # no longer JSON
+    before = sorted(p.name for p in out.rglob("*"))
+    res = CliRunner().invoke(main, args)
+    lines = [line for line in res.output.splitlines() if line.startswith("Error")]
+    assert res.exit_code == 2 and len(lines) == 1 and expected in lines[0], res.output
+    assert sorted(p.name for p in out.rglob("*")) == before
+    if edit != "run file is a folder":
+        assert victim.read_text().endswith("MY EDIT\n")

@@ -33,6 +33,9 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
     except sw.SweepError as exc:
         raise UserInputError(str(exc)) from None
     out_dir = checked_sweep_dir(out_dir, design.name)
+    problem = sw.overwrite_problem(design, out_dir)
+    if problem:
+        raise UserInputError(f"--out {out_dir}: {problem}")
     n_runs = len(design.runs)
     n_points = len({r.point for r in design.runs})
     click.echo(f"{design.name}: {n_runs} runs = {n_points} design points x {design.spec.seeds} seed(s), "

@@ -87,8 +87,10 @@ def check_sweep_dir(path: str | os.PathLike, sweep_name: str, *, report: Report 
     if found:
         design = read_json_object(out / "design.json")
         if design is None or not isinstance(design.get("sweep"), str):
-            problem = (f"holds {found[0]} and is not a weaver sweep folder (no design.json); "
-                       "choose a new or empty folder")
+            problem = ("holds a design.json that is not a weaver sweep design (unreadable, or changed since "
+                       "weaver wrote it); choose a new or empty folder" if os.path.lexists(out / "design.json")
+                       else f"holds {found[0]} and is not a weaver sweep folder (no design.json); "
+                            "choose a new or empty folder")
         elif design["sweep"] != sweep_name:
             problem = f"holds the sweep {design['sweep']!r}, not {sweep_name!r}; choose another folder"
     if problem:

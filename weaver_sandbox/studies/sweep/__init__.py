@@ -51,10 +51,17 @@ from weaver_sandbox.studies.sweep.design import Sweep, SweepRun, load_sweep, run
 from weaver_sandbox.studies.sweep.execute import SweepOutcome, run_sweep
 from weaver_sandbox.studies.sweep.model import DEFAULT_METRICS, MAX_RUNS, SweepError, SweepFile
 from weaver_sandbox.studies.sweep.plots import MAX_PLOTS, plot_sweep
-from weaver_sandbox.studies.sweep.records import VOLATILE_KEYS, comparable, load_records, run_file, write_design
+from weaver_sandbox.studies.sweep.records import (
+    VOLATILE_KEYS,
+    comparable,
+    load_records,
+    overwrite_problem,
+    run_file,
+    write_design,
+)
 
 __all__ = [
     "DEFAULT_METRICS", "MAX_PLOTS", "MAX_RUNS", "VOLATILE_KEYS", "Sweep", "SweepError", "SweepFile", "SweepOutcome",
     "SweepRun", "aggregate", "comparable", "load_records", "load_sweep", "metric_value", "plot_sweep",
-    "point_summary", "run_file", "run_id", "run_sweep", "write_design", "yaml_scalar",
+    "overwrite_problem", "point_summary", "run_file", "run_id", "run_sweep", "write_design", "yaml_scalar",
 ]

@@ -12,7 +12,7 @@ from weaver_sandbox.io.results import atomic_write_text
 from weaver_sandbox.studies.batch import csv_text, metric_stats, to_float
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun
 from weaver_sandbox.studies.sweep.plots import plot_sweep
-from weaver_sandbox.studies.sweep.records import load_records
+from weaver_sandbox.studies.sweep.records import load_records, write_written
 
 
 def metric_value(record: Mapping, name: str) -> float:
@@ -49,6 +49,7 @@ def aggregate(sweep: Sweep, out: str | os.PathLike, *, plots: bool = True) -> di
     if plots and records:
         for p in plot_sweep(sweep, summary, out):
             paths[p.name] = p
+    write_written(out, ["design.json", *paths])
     return paths
 
 

@@ -14,11 +14,12 @@ from weaver_sandbox.io.results import atomic_write_json
 from weaver_sandbox.studies.batch import Pool, completed, make_pool
 from weaver_sandbox.studies.sweep.aggregate import aggregate
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun
-from weaver_sandbox.studies.sweep.model import one_line
+from weaver_sandbox.studies.sweep.model import SweepError, one_line
 from weaver_sandbox.studies.sweep.records import (
     broken_files,
     count_stale,
     load_records,
+    overwrite_problem,
     run_file,
     run_record,
     write_design,
@@ -60,6 +61,9 @@ def run_sweep(sweep: Sweep, out_dir: str | os.PathLike, *, workers: int | None =
     """
     out = Path(out_dir)
     with claimed_folder(out, report):
+        problem = overwrite_problem(sweep, out)
+        if problem:
+            raise SweepError(f"--out {out}: {problem}")
         (out / "runs").mkdir(parents=True, exist_ok=True)
         write_design(sweep, out)
         outcome = _plan(sweep, out, report)
