@@ -35,6 +35,41 @@ from weaver_sandbox.cli.common import UserInputError, out_folder_option
 CONSISTENCY_RTOL = 1e-3
 MAX_DELAY_TICKS = 20
 
+# Bounds of the options, so that every value is analysed in seconds or refused in one line (exit 2). Each
+# range holds the paper's and the servos' values with a wide margin; outside it eq. (20) as a model of a
+# leg, or the numerics, break down (the reason is in each message).
+#: --stiffness (N/m): a factor ~1000 either side of the paper's 1044 N/m. At one stance leg's load (~23 N)
+#: 1 N/m is a 23 m deflection and 1e6 N/m 23 um, far stiffer than the servo spring it sits behind.
+STIFFNESS_RANGE_N_M = (1.0, 1e6)
+#: --omega0 (1/s, virtual clock), also the sqrt(c/m) that --mass implies: a factor ~100 either side of
+#: the paper's 0.89 1/s.
+OMEGA0_RANGE = (1e-2, 1e2)
+#: --damping D: 0 (undamped) to 10. Above ~10 the slow pole omega0/(2 D) makes eq. (20) a plain
+#: spring-damper whose virtual mass no longer matters, and the response horizon (20 time constants of
+#: that pole) grows as D.
+DAMPING_RANGE = (0.0, 10.0)
+#: --time-scale: 0.1 to 100 virtual seconds per real second (1: the literal reading, 25: OpenSHC's).
+TIME_SCALE_RANGE = (0.1, 100.0)
+#: --rate (Hz): one RK4 step per control tick between 1 Hz (a stance phase of 0.5 s gets no tick below)
+#: and 1 kHz (more than a Dynamixel bus of 18 servos can run; the real rate is 38 Hz).
+RATE_RANGE_HZ = (1.0, 1000.0)
+#: The discrete step response is computed tick by tick over 20 time constants of the slowest pole:
+#: rate x horizon samples, at most this many (the defaults need ~400; 1e6 would take minutes).
+MAX_STEP_SAMPLES = 200_000
+#: --stride-hz: a walking hexapod's stride frequency (default 1 Hz); the gait's harmonics go up to 7x.
+STRIDE_RANGE_HZ = (0.01, 10.0)
+#: --ground-stiffness (N/m): from soft foam (1e2) to steel on steel (1e9); omitted: rigid.
+GROUND_STIFFNESS_RANGE_N_M = (1e2, 1e9)
+#: --p-gain: the range of the MX (2.0) Position P Gain register (control table, address 84: 0..16383).
+P_GAIN_RANGE = (1.0, 16383.0)
+#: --friction-scale: 0 (frictionless) to 10x BAM's identified gearbox friction (its spread is far smaller).
+FRICTION_SCALE_RANGE = (0.0, 10.0)
+#: bridge --t0 and --window (s, simulated): the bench's impedance settles in ~2 s at the defaults (auto
+#: t0 4.3 s, window 6.4 s); the caps are the automatic times of D = 0 (20 s, 30 s), and keep a run under
+#: a minute or so (the bench simulates at about real time).
+MAX_T0_S = 20.0
+MAX_WINDOW_S = 30.0
+
 
 @click.group()
 def analyze() -> None:
@@ -53,6 +88,45 @@ def _check_number(name: str, value: float | None, *, minimum: float = 0.0, allow
         raise UserInputError(f"{name} must be a finite number {rel} {minimum:g}{unit_text}, got {value:g}{why}")
 
 
+def _check_range(name: str, value: float | None, bounds: tuple[float, float], *, unit: str = "", why: str = "",
+                 open_low: bool = False) -> None:
+    """Raise UserInputError unless value is finite and within bounds (lower bound excluded with open_low)."""
+    if value is None:
+        return
+    lo, hi = bounds
+    ok = math.isfinite(value) and (value > lo if open_low else value >= lo) and value <= hi
+    if not ok:
+        unit_text = f" {unit}" if unit else ""
+        low = "(" if open_low else "["
+        raise UserInputError(f"{name} must be in {low}{lo:g}, {hi:g}]{unit_text}, got {value:g}"
+                             f"{f' ({why})' if why else ''}")
+
+
+def _check_impedance_ranges(stiffness, omega0, damping, time_scale) -> None:
+    """The bounds of the impedance's own options, shared by ``impedance`` and ``bridge``."""
+    _check_range("--stiffness", stiffness, STIFFNESS_RANGE_N_M, unit="N/m",
+                 why="a factor 1000 either side of the paper's 1044 N/m")
+    _check_range("--omega0", omega0, OMEGA0_RANGE, unit="1/s", why="a factor 100 either side of the paper's 0.89 1/s")
+    _check_range("--damping", damping, DAMPING_RANGE,
+                 why="D < 0 pumps energy into the leg; above 10 eq. 20 is a plain spring-damper")
+    _check_range("--time-scale", time_scale, TIME_SCALE_RANGE,
+                 why="virtual seconds per real second; 1 is literal, 25 OpenSHC's")
+
+
+def _check_samples(models, rate: float) -> None:
+    """Refuse an impedance whose discrete step response at ``rate`` would need more than MAX_STEP_SAMPLES ticks."""
+    from weaver_sandbox.core.analysis.continuous import response_horizon_s
+
+    for imp in models:
+        horizon = response_horizon_s(imp)
+        if not horizon * rate <= MAX_STEP_SAMPLES:
+            raise UserInputError(
+                f"--rate {rate:g} Hz x the response horizon {horizon:.4g} s (20 time constants of the slowest pole, "
+                f"omega0 {imp.omega0_effective_rad_s:.3g} rad/s in real time, D {imp.damping_ratio:.3g}) is "
+                f"{horizon * rate:.3g} ticks, more than {MAX_STEP_SAMPLES:g}: choose a lower rate, a faster "
+                "impedance (--omega0, --time-scale) or less damping")
+
+
 def resolve_impedance(stiffness, omega0, damping, mass, time_scale):
     """Build the ImpedanceModel from the given options, the paper's values filling the gaps."""
     from weaver_sandbox.core import paper
@@ -64,6 +138,7 @@ def resolve_impedance(stiffness, omega0, damping, mass, time_scale):
     _check_number("--damping", damping, allow_equal=True,
                   why=" (D < 0 is negative damping: the impedance would pump energy into the leg)")
     _check_number("--time-scale", time_scale)
+    _check_impedance_ranges(stiffness, omega0, damping, time_scale)
     d = paper.IMPEDANCE_DAMPING_RATIO if damping is None else damping
     if mass is None:
         c = paper.IMPEDANCE_STIFFNESS_N_PER_M if stiffness is None else stiffness
@@ -81,6 +156,12 @@ def resolve_impedance(stiffness, omega0, damping, mass, time_scale):
                 f"--mass {mass:g} kg, --stiffness {c:g} N/m and --omega0 {w0:g} 1/s contradict each other: "
                 f"sqrt(c/m) = {implied:.4g} 1/s; give only two of the three"
             )
+    if mass is not None:  # the omega0 the mass implies must lie where --omega0 may
+        lo, hi = OMEGA0_RANGE
+        if not lo <= w0 <= hi:
+            raise UserInputError(f"--mass {mass:g} kg gives omega0 = {w0:.4g} 1/s, outside [{lo:g}, {hi:g}] 1/s "
+                                 f"(the range of --omega0; with c = {c:g} N/m the mass must be in "
+                                 f"[{c / hi**2:.4g}, {c / lo**2:.4g}] kg)")
     try:
         return ImpedanceModel.from_natural(c, w0, d, time_scale)
     except ValueError as exc:
@@ -128,6 +209,11 @@ def _sensing_chain(read_delay_ticks, friction_scale, p_gain, ground_stiffness):
     _check_number("--friction-scale", friction_scale, allow_equal=True)
     _check_number("--p-gain", p_gain)
     _check_number("--ground-stiffness", ground_stiffness, unit="N/m")
+    _check_range("--friction-scale", friction_scale, FRICTION_SCALE_RANGE,
+                 why="0: frictionless; BAM's identified friction varies far less than 10x")
+    _check_range("--p-gain", p_gain, P_GAIN_RANGE, why="the MX servos' Position P Gain register")
+    _check_range("--ground-stiffness", ground_stiffness, GROUND_STIFFNESS_RANGE_N_M, unit="N/m",
+                 why="soft foam to steel on steel; omit it for a rigid ground")
     return SensingChain(read_delay_ticks=read_delay_ticks, friction_scale=friction_scale, p_gain=p_gain,
                         ground_stiffness_n_m=math.inf if ground_stiffness is None else ground_stiffness)
 
@@ -183,21 +269,24 @@ def analyse_schedule(models, rate, chain, stage):
 
 
 @analyze.command("impedance")
-@click.option("--stiffness", type=float, default=None, help="Virtual stiffness c in N/m [paper: 1044].")
-@click.option("--omega0", type=float, default=None, help="Natural frequency of eq. 20 in 1/s [paper: 0.89].")
-@click.option("--damping", type=float, default=None, help="Damping ratio D [paper: 0.7].")
+@click.option("--stiffness", type=float, default=None, help="Virtual stiffness c in N/m, 1..1e6 [paper: 1044].")
+@click.option("--omega0", type=float, default=None, help="Natural frequency of eq. 20 in 1/s, 0.01..100 [paper: 0.89].")
+@click.option("--damping", type=float, default=None, help="Damping ratio D, 0..10 [paper: 0.7].")
 @click.option("--mass", type=float, default=None, help="Virtual mass in kg (replaces --omega0 or --stiffness).")
-@click.option("--rate", type=float, default=38.0, show_default=True, help="Control rate in Hz (one RK4 step per tick).")
+@click.option("--rate", type=float, default=38.0, show_default=True,
+              help="Control rate in Hz, 1..1000 (one RK4 step per tick).")
 @click.option("--time-scale", type=float, default=_default_time_scale, show_default="the impedance controller's",
-              help="Virtual seconds integrated per real second (1: literal; OpenSHC uses 25).")
-@click.option("--stride-hz", type=float, default=1.0, show_default=True, help="Stride frequency of the gait in Hz.")
+              help="Virtual seconds integrated per real second, 0.1..100 (1: literal; OpenSHC uses 25).")
+@click.option("--stride-hz", type=float, default=1.0, show_default=True,
+              help="Stride frequency of the gait in Hz, 0.01..10.")
 @click.option("--ground-stiffness", type=float, default=None,
-              help="Ground + foot stiffness in N/m, in series with the servo spring [rigid].")
+              help="Ground + foot stiffness in N/m, 1e2..1e9, in series with the servo spring [rigid].")
 @click.option("--read-delay-ticks", type=int, default=1, show_default=True,
               help="Control ticks between the servo's current sample and its use (ASSUMPTION).")
 @click.option("--friction-scale", type=float, default=1.0, show_default=True,
-              help="Factor on the gearbox friction (BAM, arXiv 2410.08650); 0: frictionless.")
-@click.option("--p-gain", type=float, default=850.0, show_default=True, help="Servo Position P Gain (control table).")
+              help="Factor on the gearbox friction (BAM, arXiv 2410.08650), 0..10; 0: frictionless.")
+@click.option("--p-gain", type=float, default=850.0, show_default=True,
+              help="Servo Position P Gain (control table), 1..16383.")
 @click.option("--delay-ticks", type=int, default=2, show_default=True,
               help="Analyse force-estimation delays of 0..N control ticks.")
 @click.option("--grid", is_flag=True, help="Also tabulate and map a grid of omega0 and D.")
@@ -221,6 +310,9 @@ def impedance(stiffness, omega0, damping, mass, rate, time_scale, stride_hz, gro
     imp = models[0] if models else resolve_impedance(stiffness, omega0, damping, mass, time_scale)
     _check_number("--rate", rate, unit="Hz")
     _check_number("--stride-hz", stride_hz, unit="Hz")
+    _check_range("--rate", rate, RATE_RANGE_HZ, unit="Hz", why="one RK4 step per tick; the servo bus runs 38 Hz")
+    _check_range("--stride-hz", stride_hz, STRIDE_RANGE_HZ, unit="Hz", why="a walking hexapod's stride frequency")
+    _check_samples(models or [imp], rate)
     chain = _sensing_chain(read_delay_ticks, friction_scale, p_gain, ground_stiffness)
     if not 0 <= delay_ticks <= MAX_DELAY_TICKS:
         raise UserInputError(f"--delay-ticks must be between 0 and {MAX_DELAY_TICKS}, got {delay_ticks}")
@@ -239,6 +331,24 @@ def impedance(stiffness, omega0, damping, mass, rate, time_scale, stride_hz, gro
     click.echo(f"wrote {out}")
 
 
+def _check_bench_times(params, t0_s, window_s) -> None:
+    """Refuse an impedance so slow that the automatic t0 or window (from its settling time) exceeds the caps."""
+    from weaver_sandbox.studies.bridge import bench
+
+    try:
+        model = params.model()
+    except (ValueError, ArithmeticError) as exc:
+        raise UserInputError(f"the bench's impedance: {exc}") from None
+    auto_t0, auto_window = bench.auto_times(model)
+    for option, given, auto, cap in (("--t0", t0_s, auto_t0, MAX_T0_S), ("--window", window_s, auto_window,
+                                                                         MAX_WINDOW_S)):
+        if given is None and not auto <= cap:
+            raise UserInputError(
+                f"{option}: the automatic {auto:.4g} s (from the impedance's settling time, omega0 "
+                f"{model.omega0_effective_rad_s:.3g} rad/s in real time, D {model.damping_ratio:.3g}) exceeds "
+                f"{cap:g} s of simulated time; choose a faster impedance or give {option} (at most {cap:g} s)")
+
+
 @analyze.command("bridge")
 @click.option("--force-n", type=float, default=None, help="Load step on the body in N (a payload of F/g) "
               "[default 30].")
@@ -247,10 +357,10 @@ def impedance(stiffness, omega0, damping, mass, rate, time_scale, stride_hz, gro
 @click.option("--stiffness", type=float, default=None, help="Virtual stiffness c in N/m [the scenario's: 1044].")
 @click.option("--omega0", type=float, default=None, help="Natural frequency of eq. 20 in 1/s [the scenario's: 0.89].")
 @click.option("--damping", type=float, default=None, help="Damping ratio D [the scenario's: 0.7].")
-@click.option("--t0", "t0_s", type=float, default=None, help="Time of the load step in s [auto: after the start "
-              "transient].")
-@click.option("--window", "window_s", type=float, default=None, help="Time recorded after the step in s [auto: three "
-              "settling times].")
+@click.option("--t0", "t0_s", type=float, default=None, help="Time of the load step in s, 0.5..20 [auto: after the "
+              "start transient].")
+@click.option("--window", "window_s", type=float, default=None,
+              help="Time recorded after the step in s, 0.2..30 [auto: three settling times].")
 @click.option("--tol", type=float, default=None, help="Settling band as a fraction of the final value [0.05].")
 @click.option("--scenario", default=None, help="Bench scenario (name or YAML file) [impedance_bench].")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Override a scenario key, e.g. --set "
@@ -270,9 +380,12 @@ def bridge(force_n, time_scale, stiffness, omega0, damping, t0_s, window_s, tol,
     _check_number("--omega0", omega0, unit="1/s")
     _check_number("--damping", damping, allow_equal=True, why=" (D < 0 is negative damping)")
     _check_number("--time-scale", time_scale)
+    _check_impedance_ranges(stiffness, omega0, damping, time_scale)
     _check_number("--window", window_s, minimum=0.2, allow_equal=True, unit="s")
     _check_number("--t0", t0_s, minimum=2 * bench.PRE_WINDOW_S, allow_equal=True, unit="s",
                   why=" (a reference window precedes the step)")
+    _check_range("--window", window_s, (0.2, MAX_WINDOW_S), unit="s", why="simulated time after the step")
+    _check_range("--t0", t0_s, (2 * bench.PRE_WINDOW_S, MAX_T0_S), unit="s", why="simulated time before the step")
     tol = response.DEFAULT_TOL if tol is None else tol
     if not (math.isfinite(tol) and 0.0 < tol < 1.0):
         raise UserInputError(f"--tol must be a fraction in (0, 1), got {tol:g}")
@@ -284,6 +397,7 @@ def bridge(force_n, time_scale, stiffness, omega0, damping, t0_s, window_s, tol,
     sc = load_scenario_or_exit(scenario or bench.BENCH_SCENARIO, overrides)
     try:
         params = bench.bench_params(sc)
+        _check_bench_times(params, t0_s, window_s)
         rec = bench.run_bench(sc, force, t0_s, window_s)
     except ValueError as exc:
         raise UserInputError(f"{scenario or bench.BENCH_SCENARIO}: {exc}") from None

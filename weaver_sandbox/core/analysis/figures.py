@@ -75,7 +75,8 @@ def step_figure(imp, report: dict):
     every = max(1, len(k) // 60)
     for method, marker, color in (("rk4", "x", "tab:red"), ("zoh", "o", "tab:blue")):
         sys_d = rk4_discretise(imp, rate) if method == "rk4" else zoh_discretise(imp, rate)
-        y_d = np.squeeze(ct.step_response(sys_d * (-load), timepts=k).outputs)
+        with np.errstate(over="ignore", invalid="ignore"):  # an unstable map overflows: shown clipped
+            y_d = np.squeeze(ct.step_response(sys_d * (-load), timepts=k).outputs)
         stable = report["discrete"][method]["stable"]
         y_plot = np.clip(y_d, -3.0 * static, 3.0 * static)  # an unstable map would swamp the plot
         ax.step(k, 1e3 * y_plot, where="post", color=color, lw=0.8, alpha=0.5)
@@ -158,7 +159,8 @@ def delay_figure(imp, report: dict):
     k = np.arange(n) / rate
     for res in report["delay"]:
         loop = contact_loop(imp, rate, res["delay_ticks"], res["ground_stiffness_n_m"])
-        y = np.squeeze(ct.step_response(ct.feedback(loop, 1), timepts=k).outputs)
+        with np.errstate(over="ignore", invalid="ignore"):  # an unstable loop overflows: shown clipped
+            y = np.squeeze(ct.step_response(ct.feedback(loop, 1), timepts=k).outputs)
         label = f"{res['delay_ticks']} tick(s) delay, k_max = {res['max_ground_stiffness_n_m']:.3g} N/m"
         ax.step(k, np.clip(y, -2.0, 3.0), where="post", label=label + ("" if res["stable"] else " UNSTABLE"))
     static = report["delay"][0]["static_yield"]
@@ -248,7 +250,8 @@ def sensing_figure(imp, report: dict):
     for ts in shown:
         cand = ImpedanceModel.from_mbc(imp.m_virtual_kg, imp.b_virtual_n_s_per_m, imp.c_n_per_m, ts)
         closed = ct.feedback(contact_loop(cand, rate, d, k_e), 1)
-        y = np.squeeze(ct.step_response(closed, timepts=k).outputs)
+        with np.errstate(over="ignore", invalid="ignore"):  # an unstable loop overflows: shown as NaN
+            y = np.squeeze(ct.step_response(closed, timepts=k).outputs)
         unstable = float(np.max(np.abs(closed.poles()))) >= 1.0
         ax_s.step(k, np.where(np.abs(y) < 3.0, y, np.nan), where="post", lw=0.8 if unstable else 1.5,
                   label=f"time scale {ts:g}" + (" UNSTABLE" if unstable else ""))
