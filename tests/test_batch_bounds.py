@@ -27,3 +27,11 @@ def test_repetition_counts_out_of_range_are_one_line_and_exit_2_at_once(tmp_path
     assert res.exit_code == 2 and len(lines) == 1, res.output
     assert f"{option} must be" in lines[0] and str(MAX_REPEATS) in lines[0] and len(lines[0]) < 200, lines[0]
     assert time.monotonic() - t < 60 and not out.exists()
+
+
+def test_an_error_line_about_a_path_of_thousands_of_characters_stays_short(tmp_path):
+    """Before: a 250-level --out path gave a 5309-character error line."""
+    deep = tmp_path.joinpath(*(["b" * 20] * 250))
+    res = CliRunner().invoke(main, ["run", "flat", "--duration", "0.5", "--no-plots", "--out", str(deep)])
+    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert res.exit_code == 2 and len(lines) == 1 and len(lines[0]) <= 1010 and "..." in lines[0], res.output

@@ -22,9 +22,19 @@ workers_option = click.option(
 
 
 class UserInputError(click.ClickException):
-    """Bad input from the user (file, key, value): one line, exit code 2, no traceback."""
+    """Bad input from the user (file, key, value): one line of at most :data:`MAX_ERROR_CHARS`
+    characters (a longer one is shortened in the middle), exit code 2, no traceback."""
 
     exit_code = 2
+
+    def __init__(self, message: str) -> None:
+        from weaver_sandbox.config.loader import clip_middle
+
+        super().__init__(clip_middle(" ".join(str(message).split()), MAX_ERROR_CHARS))
+
+
+#: Longest error line a command prints (a path of thousands of characters is shortened in the middle).
+MAX_ERROR_CHARS = 1000
 
 
 class Terminated(KeyboardInterrupt):
