@@ -133,9 +133,7 @@ def _expand(path: Path, spec: SweepFile, import_files: bool = True) -> list[Swee
         for rep in range(spec.seeds):
             index = len(runs)
             overrides = list(spec.set) + [f"{k}={yaml_scalar(v)}" for k, v in params.items()]
-            if not explicit_seed:
-                overrides.append(f"seed={run_seed(spec.root_seed, rep if spec.common_seeds else index)}")
-            key = (targets[base], tuple(overrides))
+            key = (targets[base], tuple(overrides))  # one validation per point, not per seed
             if key not in cache:
                 try:
                     cache[key] = load_scenario(targets[base], overrides, import_files=import_files,
@@ -143,6 +141,10 @@ def _expand(path: Path, spec: SweepFile, import_files: bool = True) -> list[Swee
                 except ScenarioError as exc:
                     raise fail(path, _where(index, base, params), str(exc)) from None
             sc = cache[key]
+            if not explicit_seed:  # a run seed (in range by construction) on the validated point
+                seed = run_seed(spec.root_seed, rep if spec.common_seeds else index)
+                overrides.append(f"seed={seed}")
+                sc = sc.model_copy(update={"seed": seed})
             runs.append(SweepRun(index=index, point=point, replicate=rep, base=base, params=params, seed=int(sc.seed),
                                  overrides=overrides, target=targets[base], scenario=sc, run_id=run_id(sc)))
     return runs
