@@ -35,3 +35,13 @@ def test_an_error_line_about_a_path_of_thousands_of_characters_stays_short(tmp_p
     res = CliRunner().invoke(main, ["run", "flat", "--duration", "0.5", "--no-plots", "--out", str(deep)])
     lines = [line for line in res.output.splitlines() if line.strip()]
     assert res.exit_code == 2 and len(lines) == 1 and len(lines[0]) <= 1010 and "..." in lines[0], res.output
+
+
+def test_incline_refuses_a_set_of_the_angle_it_sweeps(tmp_path):
+    """Before: `--set terrain.angle_deg=5` silently replaced every angle (progress said 10 and 20 deg,
+    the table reported 5 deg for both)."""
+    res = CliRunner().invoke(main, ["incline", "--angles", "10", "--static-angles", "20", "--set",
+                                    " terrain.angle_deg = 5", "--out", str(tmp_path / "out")])
+    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert res.exit_code == 2 and len(lines) == 1 and "incline sets terrain.angle_deg itself" in lines[0], res.output
+    assert not (tmp_path / "out").exists()

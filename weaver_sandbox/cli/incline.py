@@ -53,6 +53,10 @@ def incline(controllers, angles, static_angles, root_seed, walk_duration, static
         for name, d in (("--walk-duration", walk_duration), ("--static-duration", static_duration)):
             if d is not None and not d > 0:
                 raise batch.ExperimentInputError(f"{name} must be a positive number of seconds, got {d:g}")
+        fixed = [t for t in sets if t.partition("=")[0].strip() == "terrain.angle_deg"]
+        if fixed:
+            raise batch.ExperimentInputError(f"--set {fixed[0][:80]}: incline sets terrain.angle_deg itself "
+                                             "(from --angles and --static-angles)")
         csets = ex.parse_controller_sets(controllers)
         walk = ex.parse_angles(angles, "--angles")
         static = ex.parse_angles(static_angles, "--static-angles")
