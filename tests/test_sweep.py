@@ -140,6 +140,7 @@ BAD = [
     ({"base": "flat", "grid": {k: [0.5 + i / 100 for i in range(30)] for k in (
         "terrain.friction", "command.forward_mps", "duration_s", "gait.step_height_m", "goal.distance_m",
         "command.yaw_rate_rps", "sim.physics_rate_hz", "seed")}}, "", "expands to 656100000000 runs (limit 200000)"),
+    ("base: flat\ngrid: {terrain.friction: [.nan, 0.5]}\n", "terrain.friction", "value 0 must be a finite number"),
     ({"base": "flat", "random": {"count": 2, "params": {"seed": {"integers": [0, 10**23]}}}},
      "random.params.seed", "bounds must lie in"),
     ({"base": "flat", "random": {"count": 2, "params": {"terrain.friction": {"uniform": [-1.7e308, 1.7e308]}}}},
@@ -244,3 +245,9 @@ def test_a_rerun_refuses_to_overwrite_what_the_user_changed(tmp_path, edit):
     assert sorted(p.name for p in out.rglob("*")) == before
     if edit != "run file is a folder":
         assert victim.read_text().endswith("MY EDIT\n")
+
+
+def test_a_null_grid_value_reaches_a_scenario_key_that_may_be_null(tmp_path):
+    """Before: refused as 'grid.goal.distance_m.0.bool: must be true or false (got null)'."""
+    s = sw.load_sweep(write(tmp_path, {"base": "flat", "grid": {"goal.distance_m": [None, 1.0]}}))
+    assert [r.scenario.goal.distance_m for r in s.runs] == [None, 1.0]

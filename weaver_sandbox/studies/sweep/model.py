@@ -20,7 +20,7 @@ MAX_RUNS = 200_000
 INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
 
 _KEY_RE = re.compile(r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$")
-Scalar = bool | int | float | str
+Scalar = bool | int | float | str | None  # None: a key the scenario allows to be null
 Value = Scalar | list[Scalar]
 
 
@@ -148,6 +148,16 @@ class SweepFile(_Strict):
             if not sep:
                 raise ValueError(f"{text!r} must look like key.path=value")
             _check_key(key.strip())
+        return v
+
+    @field_validator("grid", mode="before")
+    @classmethod
+    def _finite_grid_values(cls, v):
+        """NaN / infinity named as such (the union of value types would report 'must be true or false')."""
+        for key, values in (v.items() if isinstance(v, dict) else ()):
+            for i, x in enumerate(values if isinstance(values, list) else ()):
+                if isinstance(x, float) and not math.isfinite(x):
+                    raise ValueError(f"{key}: value {i} must be a finite number (got {x})")
         return v
 
     @field_validator("grid")
