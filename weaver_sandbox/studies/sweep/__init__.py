@@ -36,6 +36,8 @@ Output folder::
     DIR/sweep.csv       one row per run: design columns, status, the chosen metrics, wall time
     DIR/summary.csv     one row per design point: mean, std and count of each metric over its seeds
     DIR/*.png           heat maps / line plots of the plot metric per base scenario
+    DIR/.weaver-sweep-written.json   the size of each file above the last aggregation wrote: a re-run
+                        refuses to overwrite one the user changed since
 
 The run id is a digest of the fully resolved scenario, so a re-run skips every run whose file exists
 (and never mixes in results of a changed scenario file or override); after an interruption nothing
