@@ -40,6 +40,7 @@ def _one_line_exit_2(res, out, needle):
     (["--friction-scale", "1e300"], "--friction-scale"),
     (["--stride-hz", "1e9"], "--stride-hz"),
     (["--rate", "1e-9"], "--rate"),
+    (["--rate", "0.01"], "--rate"),             # was: IndexError (the bode band above Nyquist)
     (["--omega0", "0.01", "--damping", "10", "--rate", "1000"], "ticks"),  # too many samples of the step
 ])
 def test_impedance_refuses_extreme_values_in_one_line(tmp_path, args, needle):
@@ -50,6 +51,8 @@ def test_impedance_refuses_extreme_values_in_one_line(tmp_path, args, needle):
 @pytest.mark.parametrize("args", [
     ["--omega0", "100"],  # the RK4 map at 38 Hz is unstable: reported, without warnings
     ["--damping", "10", "--stiffness", "1e6"],
+    ["--rate", "0.1", "--omega0", "100", "--time-scale", "100", "--stride-hz", "10"],  # was: IndexError in bode
+    ["--rate", "1000", "--damping", "0", "--omega0", "0.01", "--time-scale", "100", "--stride-hz", "0.01"],
 ])
 def test_impedance_at_the_bounds_is_computed_without_warnings(tmp_path, args):
     res, out = _analyze("impedance", tmp_path, *args)

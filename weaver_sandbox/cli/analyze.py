@@ -50,9 +50,10 @@ OMEGA0_RANGE = (1e-2, 1e2)
 DAMPING_RANGE = (0.0, 10.0)
 #: --time-scale: 0.1 to 100 virtual seconds per real second (1: the literal reading, 25: OpenSHC's).
 TIME_SCALE_RANGE = (0.1, 100.0)
-#: --rate (Hz): one RK4 step per control tick between 1 Hz (a stance phase of 0.5 s gets no tick below)
-#: and 1 kHz (more than a Dynamixel bus of 18 servos can run; the real rate is 38 Hz).
-RATE_RANGE_HZ = (1.0, 1000.0)
+#: --rate (Hz): one RK4 step per control tick between 0.1 Hz (below the 0.33 Hz where RK4 turns
+#: unstable on the paper's impedance at time scale 1, so unstable rates can still be studied) and 1 kHz
+#: (more than a Dynamixel bus of 18 servos can run; the real rate is 38 Hz).
+RATE_RANGE_HZ = (0.1, 1000.0)
 #: The discrete step response is computed tick by tick over 20 time constants of the slowest pole:
 #: rate x horizon samples, at most this many (the defaults need ~400; 1e6 would take minutes).
 MAX_STEP_SAMPLES = 200_000
@@ -274,7 +275,7 @@ def analyse_schedule(models, rate, chain, stage):
 @click.option("--damping", type=float, default=None, help="Damping ratio D, 0..10 [paper: 0.7].")
 @click.option("--mass", type=float, default=None, help="Virtual mass in kg (replaces --omega0 or --stiffness).")
 @click.option("--rate", type=float, default=38.0, show_default=True,
-              help="Control rate in Hz, 1..1000 (one RK4 step per tick).")
+              help="Control rate in Hz, 0.1..1000 (one RK4 step per tick).")
 @click.option("--time-scale", type=float, default=_default_time_scale, show_default="the impedance controller's",
               help="Virtual seconds integrated per real second, 0.1..100 (1: literal; OpenSHC uses 25).")
 @click.option("--stride-hz", type=float, default=1.0, show_default=True,

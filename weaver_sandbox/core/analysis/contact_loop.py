@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, replace
 
 import control as ct
@@ -68,12 +69,14 @@ def max_ground_stiffness_n_m(loop_unit_stiffness, omega_max_rad_s: float = 1e4) 
             return 0.0
         omega_max_rad_s = math.pi / loop.dt
     w = np.geomspace(1e-3, omega_max_rad_s, 20000)
-    resp = np.squeeze(ct.frequency_response(loop, w).complex)
-    idx = np.flatnonzero(np.sign(resp.imag[:-1]) != np.sign(resp.imag[1:]))
-    worst = 0.0
-    for i in idx:
-        w_pc = brentq(lambda x: _loop_value(loop, x).imag, w[i], w[i + 1], xtol=1e-12)
-        worst = max(worst, -_loop_value(loop, w_pc).real)
+    with warnings.catch_warnings():  # D = 0: a grid point or a root may fall on a pole (inf there)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        resp = np.squeeze(ct.frequency_response(loop, w).complex)
+        idx = np.flatnonzero(np.sign(resp.imag[:-1]) != np.sign(resp.imag[1:]))
+        worst = 0.0
+        for i in idx:
+            w_pc = brentq(lambda x: _loop_value(loop, x).imag, w[i], w[i + 1], xtol=1e-12)
+            worst = max(worst, -_loop_value(loop, w_pc).real)
     if loop.isdtime():  # the Nyquist frequency itself may sit on the negative real axis
         worst = max(worst, -_loop_value(loop, math.pi / loop.dt).real)
     return math.inf if worst <= 0.0 else 1.0 / worst
@@ -104,8 +107,9 @@ def delay_analysis(imp: ImpedanceModel, rate_hz: float, delay_ticks: int, ground
     dt = 1.0 / rate_hz
     unit = contact_loop(imp, rate_hz, delay_ticks)
     cl_poles = np.asarray(ct.feedback(unit * ground_stiffness_n_m, 1).poles()).astype(complex)
-    s_eq = np.log(cl_poles) / dt
-    zeta = -np.real(s_eq) / np.maximum(np.abs(s_eq), 1e-300)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a pole at z = 0 (a dead-beat mode): log 0 = -inf
+        s_eq = np.log(cl_poles) / dt
+        zeta = -np.real(s_eq) / np.maximum(np.abs(s_eq), 1e-300)
     radius = float(np.max(np.abs(cl_poles)))
     k_max = max_ground_stiffness_n_m(unit)
     return DelayResult(

@@ -34,6 +34,8 @@ def bode_figure(imp, report: dict):
         curves.append((f"RK4 @ {rate:g} Hz", rk4_discretise(imp, rate), f_d, "--", "tab:red"))
     curves.append((f"ZOH @ {rate:g} Hz", zoh_discretise(imp, rate), f_d, ":", "tab:blue"))
     for label, sys, f, style, color in curves:
+        if f.size == 0:  # a rate so low that the whole plotted band lies above its Nyquist frequency
+            continue
         resp = ct.frequency_response(-sys, 2.0 * np.pi * f)  # dz / (-F_z): the compliance to a load
         ax_m.semilogx(f, 20.0 * np.log10(np.squeeze(resp.magnitude) * c), style, color=color, label=label)
         phase = np.degrees(np.unwrap(np.squeeze(resp.phase)))
@@ -83,8 +85,8 @@ def step_figure(imp, report: dict):
         ax.plot(k, 1e3 * y_plot, marker, color=color, ms=5, mfc="none", markevery=every,
                 label=f"{method.upper()} @ {rate:g} Hz" + ("" if stable else " UNSTABLE"))
         with np.errstate(all="ignore"):
-            err = np.abs(y_d - y_k) / static
-        ax_e.semilogy(k, np.maximum(err, 1e-17), marker + "-", color=color, ms=3, lw=0.8, markevery=every,
+            err = np.abs(y_d - y_k) / static  # clipped to 1e12 in the plot: an unstable map's 1e300 overflows the axis
+        ax_e.semilogy(k, np.clip(err, 1e-17, 1e12), marker + "-", color=color, ms=3, lw=0.8, markevery=every,
                       label=f"{method.upper()}: max {np.max(err):.2g}")
     ax.axhline(1e3 * static, color="grey", ls="--", lw=1,
                label=f"static (robot weight / 3) / c = {1e3 * static:.1f} mm")
