@@ -45,3 +45,14 @@ def test_incline_refuses_a_set_of_the_angle_it_sweeps(tmp_path):
     lines = [line for line in res.output.splitlines() if line.strip()]
     assert res.exit_code == 2 and len(lines) == 1 and "incline sets terrain.angle_deg itself" in lines[0], res.output
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("command", [["run", "flat", "--duration", "0.5"], ["compare", "flat"], ["sweep", "SWEEP"]])
+def test_an_empty_out_is_refused_not_read_as_the_default(tmp_path, monkeypatch, command):
+    """Before: `weaver run flat --out ''` (an unset shell variable) wrote into results/run/flat."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.yaml").write_text("base: flat\nset: [duration_s=0.5]\n")
+    args = [str(tmp_path / "s.yaml") if a == "SWEEP" else a for a in command]
+    res = CliRunner().invoke(main, [*args, "--out", ""])
+    assert res.exit_code == 2 and "--out is empty" in res.output, res.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]

@@ -50,6 +50,7 @@ def checked_out_dir(path, overwrite: bool):
     is one line and exit code 2; stale staging folders found beside it are reported on stderr."""
     from weaver_sandbox.io import outdir
 
+    _not_empty(path)
     try:
         return outdir.check_out_dir(path, overwrite=overwrite, report=_note)
     except outdir.OutDirError as exc:
@@ -60,10 +61,17 @@ def checked_sweep_dir(path, sweep_name: str):
     """A sweep's ``--out`` checked before anything runs: new, empty or this sweep's own folder."""
     from weaver_sandbox.io import outdir
 
+    _not_empty(path)
     try:
         return outdir.check_sweep_dir(path, sweep_name, report=_note)
     except outdir.OutDirError as exc:
         raise UserInputError(str(exc)) from None
+
+
+def _not_empty(path) -> None:
+    """An empty ``--out`` (an unset shell variable: ``--out "$OUT"``) is refused, not read as the default."""
+    if path is not None and not str(path).strip():
+        raise UserInputError("--out is empty; give a folder (or leave --out out for the default)")
 
 
 OVERWRITE_HELP = ("Replace an earlier weaver result in --out (only one the sandbox wrote, with nothing added "

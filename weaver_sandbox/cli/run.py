@@ -44,7 +44,7 @@ def run(scenario, controller, inclination, seed, duration_s, sets, out_dir, over
 
     controller, inclination = leg_and_posture(controller, inclination)
     sc = load_scenario_or_exit(scenario, run_overrides(controller, inclination, seed, duration_s, sets))
-    out_dir = checked_out_dir(out_dir or f"results/run/{sc.name}", overwrite)
+    out_dir = checked_out_dir(f"results/run/{sc.name}" if out_dir is None else out_dir, overwrite)
     recorder = _video_recorder(video, overwrite, out_dir) if video else None
     with kept_on_interrupt(out_dir):
         with tick_progress(f"{sc.name}") as on_tick:
