@@ -10,6 +10,9 @@ a second Ctrl-C (or ``--hold-s``), then torque goes off; SIGTERM and SIGHUP swit
 
 from __future__ import annotations
 
+import io
+import math
+import os
 import signal
 import sys
 import threading
@@ -36,11 +39,69 @@ _HOLD = click.option("--hold-s", type=float, default=None,
                           "(default: until Ctrl-C on a terminal, else 0).")
 
 
+def _overwrite_option(what: str):
+    return click.option("--overwrite", is_flag=True, help=f"Replace an existing {what} file.")
+
+
+def _seconds(option: str, value: float | None, *, zero_ok: bool = False) -> None:
+    """A duration option: a finite number of seconds, > 0 (>= 0 with ``zero_ok``); None (not given) passes."""
+    if value is None:
+        return
+    if not (math.isfinite(value) and (value >= 0.0 if zero_ok else value > 0.0)):
+        raise UserInputError(f"{option} must be a finite number of seconds {'>= 0' if zero_ok else '> 0'}, "
+                             f"got {value:g}")
+
+
+def _npz_path(path: Path) -> Path:
+    """The file numpy writes for ``path`` (it appends .npz to a name without it)."""
+    return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+
+def _output_file(option: str, path: Path | None, overwrite: bool) -> Path | None:
+    """An output file checked before anything runs: its folder exists and is writable, it is not a
+    folder, and an existing file is replaced only with ``--overwrite``."""
+    if path is None:
+        return None
+    path = Path(os.path.expanduser(path))
+    parent = Path(os.path.abspath(path)).parent
+    if os.path.isdir(path):
+        problem = "is a folder; name a file"
+    elif not parent.is_dir():
+        problem = f"its folder {parent} does not exist; create it first"
+    elif not os.access(parent, os.W_OK | os.X_OK):
+        problem = f"cannot write in its folder {parent}"
+    elif os.path.lexists(path) and not overwrite:
+        problem = "exists; pass --overwrite to replace it, or choose another file"
+    else:
+        return path
+    raise UserInputError(f"{option} {path}: {problem}")
+
+
+def _write_npz(path: Path, **arrays) -> None:
+    """Write ``arrays`` to ``path`` in one rename (an interrupted write leaves no half file)."""
+    from weaver_sandbox.io.results import atomic_write_bytes
+
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
 def _config(config_path: Path | None, port: str | None, baud: int | None):
     from weaver_sandbox.hardware.config import HardwareConfigError, load_hardware_config
 
     try:
         return load_hardware_config(config_path, port=port, baud_rate=baud)
+    except HardwareConfigError as exc:
+        raise UserInputError(str(exc)) from None
+
+
+def _imu(cfg, config_path: Path | None):
+    """The configured IMU plug-in, started before the port is opened; a bad one is one line naming the file."""
+    from weaver_sandbox.hardware.config import HardwareConfigError
+    from weaver_sandbox.hardware.imu import load_imu
+
+    try:
+        return load_imu(cfg, "defaults" if config_path is None else str(config_path))
     except HardwareConfigError as exc:
         raise UserInputError(str(exc)) from None
 
@@ -80,7 +141,7 @@ def ping(port: str | None, baud: int | None, config_path: Path | None) -> None:
 
 
 def _drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | None, record: Path | None,
-           sim_clock: Path | None = None) -> None:
+           sim_clock: Path | None = None, imu=None) -> None:
     """Open, run the loop, stop into the safe state, hold if asked, torque off; report what the servos
     confirmed. Exit 0 finished, 1 on a stop or error, 128 + signum after a signal (130: Ctrl-C)."""
     from weaver_sandbox.hardware.robot import DynamixelRobot
@@ -96,7 +157,7 @@ def _drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | No
 
                 clock = LinkClock(sim_clock)
                 timing = {"clock": clock, "sleep": clock.sleep}
-            robot = DynamixelRobot(cfg, dry_run=dry_run, **timing).open()  # `with robot` below does not reopen
+            robot = DynamixelRobot(cfg, dry_run=dry_run, imu=imu, **timing).open()  # `with robot` below does not reopen
         except StartRefused as exc:
             raise click.ClickException(str(exc)) from None
         aborted, error = False, None
@@ -124,7 +185,7 @@ def _run_and_stop(robot, controller, duration_s: float, flag: StopSignals, recor
         robot.safe_stop(reason, allow_hold=flag.signum in (None, signal.SIGINT))
     click.echo(robot.tick_stats().summary())
     if record is not None:
-        np.savez(record, **result.arrays())
+        _write_npz(record, **result.arrays())
         click.echo(f"wrote {record}")
     return result
 
@@ -172,10 +233,12 @@ def stand(port, baud, config_path, ramp_s: float, duration_s: float | None, dry_
     from weaver_sandbox.hardware.loop import StanceRamp
 
     cfg = _config(config_path, port, baud)
-    if ramp_s <= 0:
-        raise UserInputError(f"--ramp-s must be positive, got {ramp_s}")
+    _seconds("--ramp-s", ramp_s)
+    _seconds("--duration", duration_s)
+    _seconds("--hold-s", hold_s, zero_ok=True)
+    imu = _imu(cfg, config_path)
     _drive(cfg, StanceRamp(nominal_stance_q(), ramp_s), float("inf") if duration_s is None else duration_s,
-           dry_run, hold_s, None)
+           dry_run, hold_s, None, imu=imu)
 
 
 @hardware.command("run")
@@ -192,24 +255,32 @@ def stand(port, baud, config_path, ramp_s: float, duration_s: float | None, dry_
               help="Forward speed command (m/s), ramped up over 1 s and down over the last 1 s; 0 stands still.")
 @click.option("--ramp-s", type=float, default=4.0, show_default=True, help="Time to reach the stance first (s).")
 @click.option("--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write the per-tick record (t, q, requested and sent goals, current) to this .npz.")
+              help="Write the per-tick record (t, q, requested and sent goals, current) to this .npz "
+                   "(a new file in an existing folder, unless --overwrite).")
+@_overwrite_option("--record")
 @_DRY
 @_HOLD
 @click.option("--sim-clock", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
               help="Run on the simulated time of a physics-backed bus (its --link file): slow motion if the "
                    "simulation is slower than real time.")
 def run(controller_name: str, inclination: bool, port, baud, config_path, duration_s: float, forward_mps: float,
-        ramp_s: float, record: Path | None, dry_run: bool, hold_s: float | None, sim_clock: Path | None) -> None:
+        ramp_s: float, record: Path | None, overwrite: bool, dry_run: bool, hold_s: float | None,
+        sim_clock: Path | None) -> None:
     """Stand up, then walk with a controller stack (or show what it would send with --dry-run)."""
     from weaver_sandbox.core.kinematics import nominal_stance_q
     from weaver_sandbox.hardware.loop import StanceRamp, StanceThen
 
     cfg = _config(config_path, port, baud)
-    if ramp_s <= 0 or duration_s <= 0:
-        raise UserInputError(f"--ramp-s and --duration must be positive, got {ramp_s} and {duration_s}")
+    _seconds("--ramp-s", ramp_s)
+    _seconds("--duration", duration_s)
+    _seconds("--hold-s", hold_s, zero_ok=True)
+    if not math.isfinite(forward_mps):
+        raise UserInputError(f"--forward-mps must be a finite speed in m/s, got {forward_mps:g}")
+    record = _output_file("--record", None if record is None else _npz_path(record), overwrite)
     stack, start_walking = _build_controller(controller_name, inclination, cfg.dt_s, forward_mps, duration_s)
     controller = StanceThen(StanceRamp(nominal_stance_q(), ramp_s), stack, on_handover=start_walking)
-    _drive(cfg, controller, ramp_s + duration_s, dry_run, hold_s, record, sim_clock)
+    imu = _imu(cfg, config_path)
+    _drive(cfg, controller, ramp_s + duration_s, dry_run, hold_s, record, sim_clock, imu=imu)
 
 
 def _build_controller(name: str, inclination: bool, dt_s: float, forward_mps: float, walk_s: float):
@@ -244,16 +315,19 @@ def _build_controller(name: str, inclination: bool, dt_s: float, forward_mps: fl
               help="With --physics: simulation steps per second between which goals and present values change.")
 @click.option("--link", "link_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="With --physics: publish simulated time and IMU to this file (IMU plug-in "
-                   "weaver_sandbox.hardware.emulator.link:LinkImu).")
+                   "weaver_sandbox.hardware.emulator.link:LinkImu; a new file unless --overwrite).")
 @click.option("--pacing", type=click.Choice(["wall", "bus"]), default="wall", show_default=True,
               help="With --physics: the simulation follows the wall clock (wall), or also waits for a client "
                    "that went quiet for 50 ms (bus: only the bus timing differs from a direct simulation).")
 @click.option("--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="With --physics: write the simulation's ground truth per step to this .npz at the end.")
-@click.option("--duration", "duration_s", type=float, default=None, help="Stop after this many seconds.")
+              help="With --physics: write the simulation's ground truth per step to this .npz at the end "
+                   "(a new file in an existing folder, unless --overwrite).")
+@_overwrite_option("--record / --link")
+@click.option("--duration", "duration_s", type=float, default=None,
+              help="Stop after this many seconds (default: until Ctrl-C / SIGTERM).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the start pose and faults.")
 def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: str | None, overrides: tuple[str, ...],
-            plant_rate_hz: float, pacing: str, link_path: Path | None, record: Path | None,
+            plant_rate_hz: float, pacing: str, link_path: Path | None, record: Path | None, overwrite: bool,
             duration_s: float | None, seed: int) -> None:
     """Emulate the configured 30 servos on a pseudo-terminal until Ctrl-C / SIGTERM; prints the port to use."""
     from weaver_sandbox.hardware.emulator.faults import parse_fault
@@ -264,6 +338,24 @@ def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: st
         parsed = [parse_fault(f) for f in faults]
     except ValueError as exc:
         raise UserInputError(f"--fault: {exc}") from None
+    configured = {int(i) for i in cfg.id_array().ravel()}
+    for spec, fault in zip(faults, parsed, strict=True):
+        if fault.servo_id is not None and fault.servo_id not in configured:
+            raise UserInputError(f"--fault {spec!r}: servo ID {fault.servo_id} is not configured "
+                                 f"(IDs {min(configured)}..{max(configured)} in the hardware config)")
+    _seconds("--duration", duration_s)
+    if seed < 0:
+        raise UserInputError(f"--seed must be >= 0, got {seed}")
+    if not (math.isfinite(plant_rate_hz) and plant_rate_hz > 0):
+        raise UserInputError(f"--plant-rate-hz must be a finite rate > 0 in Hz, got {plant_rate_hz:g}")
+    if scenario_name is None:
+        for option, given in (("--record", record), ("--link", link_path), ("--set", overrides)):
+            if given:
+                raise UserInputError(f"{option} needs --physics SCENARIO (unloaded servos have no simulation)")
+    record = _output_file("--record", None if record is None else _npz_path(record), overwrite)
+    link_path = _output_file("--link", link_path, overwrite)
+    if record is not None and link_path is not None and os.path.abspath(record) == os.path.abspath(link_path):
+        raise UserInputError(f"--record and --link name the same file {record}")
     physics = None
     if scenario_name is not None:
         physics = _physics_bus(cfg, scenario_name, overrides, (plant_rate_hz, pacing), link_path, duration_s)
@@ -332,7 +424,7 @@ def _finish_physics(physics, wall_s: float, record: Path | None) -> None:
     click.echo(f"simulated {plant.steps * plant.dt_s:.2f} s in {plant.steps} steps; real-time factor {rtf:.2f}")
     sim.close()
     if record is not None:
-        np.savez(record, real_time_factor=rtf, plant_dt_s=plant.dt_s, **rec.arrays())
+        _write_npz(record, real_time_factor=rtf, plant_dt_s=plant.dt_s, **rec.arrays())
         click.echo(f"wrote {record}")
 
 

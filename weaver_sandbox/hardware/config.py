@@ -29,7 +29,8 @@ class HardwareConfigError(ValueError):
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    #: Unknown keys and non-finite numbers (``.inf``, ``.nan``: NaN torques, limits that never trip) are errors.
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class JointServo(_Strict):

@@ -29,19 +29,34 @@ class ImuSource(Protocol):
         ...
 
 
-def load_imu(config: HardwareConfig) -> ImuSource | None:
-    """Construct the configured IMU plug-in, or None. Raises :class:`HardwareConfigError` naming ``imu.plugin``."""
+def load_imu(config: HardwareConfig, source: str = "config") -> ImuSource | None:
+    """Construct the configured IMU plug-in, or None. Raises :class:`HardwareConfigError` (one line
+    ``SOURCE: imu.plugin: PROBLEM`` or ``SOURCE: imu.options: PROBLEM``; ``source``: the config file)."""
     if config.imu is None:
         return None
-    module_name, _, class_name = config.imu.plugin.partition(":")
+    plugin = config.imu.plugin
+    module_name, _, class_name = plugin.partition(":")
+    if module_name.endswith(".py") or "/" in module_name:
+        raise HardwareConfigError(f"{source}: imu.plugin: {plugin!r} names a file; the IMU plug-in is an "
+                                  "importable 'module:Class'")
     try:
         cls = getattr(importlib.import_module(module_name), class_name)
-    except (ImportError, AttributeError) as exc:
-        raise HardwareConfigError(f"config: imu.plugin: cannot load {config.imu.plugin!r}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 -- importing a user's module may raise anything: one line
+        raise HardwareConfigError(f"{source}: imu.plugin: cannot load {plugin!r}: {_one_line(exc)}") from None
+    if not isinstance(cls, type):
+        raise HardwareConfigError(f"{source}: imu.plugin: {plugin} is not a class")
     try:
         imu = cls(**config.imu.options)
     except TypeError as exc:
-        raise HardwareConfigError(f"config: imu.options: {config.imu.plugin} rejected them: {exc}") from None
+        raise HardwareConfigError(f"{source}: imu.options: {plugin} rejected them: {_one_line(exc)}") from None
+    except Exception as exc:  # noqa: BLE001 -- a user's plug-in may raise anything: one line, not a traceback
+        raise HardwareConfigError(f"{source}: imu.options: {plugin} failed to start: "
+                                  f"{type(exc).__name__}: {_one_line(exc)}") from None
     if not isinstance(imu, ImuSource):
-        raise HardwareConfigError(f"config: imu.plugin: {config.imu.plugin} has no read() method")
+        raise HardwareConfigError(f"{source}: imu.plugin: {plugin} has no read() method")
     return imu
+
+
+def _one_line(exc: BaseException, limit: int = 300) -> str:
+    text = " ".join(str(exc).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -45,8 +45,9 @@ def torque_off_servos(config: HardwareConfig) -> list[int]:
 
 
 def probe_bus(config: HardwareConfig) -> list[ServoProbe]:
-    """Open the port, ping and read every configured servo, close; changes nothing on the servos."""
-    robot = DynamixelRobot(config, dry_run=True)
+    """Open the port, ping and read every configured servo, close; changes nothing on the servos (nor
+    starts the IMU plug-in: a probe reads only the bus)."""
+    robot = DynamixelRobot(config.model_copy(update={"imu": None}), dry_run=True)
     robot.open_port()
     try:
         with robot.bus.patient(3):

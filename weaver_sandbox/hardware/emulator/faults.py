@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import Enum
 
-from weaver_sandbox.hardware.protocol import HardwareError
+from weaver_sandbox.hardware.protocol import MAX_ID, VOLT_PER_VOLTAGE_UNIT, HardwareError
 
 
 class FaultKind(str, Enum):
@@ -25,6 +26,19 @@ _FAULT_DEFAULT = {
     FaultKind.NO_REPLY: 1.0, FaultKind.CORRUPT_CRC: 1.0, FaultKind.SLOW: 20.0,
     FaultKind.HW_ERROR: float(HardwareError.OVERLOAD), FaultKind.OVERHEAT: 85.0, FaultKind.VOLTAGE: 10.0,
     FaultKind.WRONG_MODEL: 1020.0,
+}
+
+#: The values a kind accepts: (low, high, integer only, what), from the control-table item it forces
+#: (e-manual: Present Temperature 1 byte in deg C, Present Input Voltage 2 bytes in 0.1 V, Hardware Error
+#: Status 1 byte, Model Number 2 bytes) or its meaning (a probability, a delay).
+_FAULT_RANGE = {
+    FaultKind.NO_REPLY: (0.0, 1.0, False, "a probability"),
+    FaultKind.CORRUPT_CRC: (0.0, 1.0, False, "a probability"),
+    FaultKind.SLOW: (0.0, math.inf, False, "a delay in ms"),
+    FaultKind.HW_ERROR: (0.0, 255.0, True, "error bits"),
+    FaultKind.OVERHEAT: (0.0, 255.0, False, "a temperature in deg C"),
+    FaultKind.VOLTAGE: (0.0, 0xFFFF * VOLT_PER_VOLTAGE_UNIT, False, "a voltage in V"),
+    FaultKind.WRONG_MODEL: (0.0, float(0xFFFF), True, "a model number"),
 }
 
 _HW_BIT_NAMES = {
@@ -70,8 +84,12 @@ def parse_fault(spec: str) -> Fault:
     id_text, _, value_text = rest.partition("=")
     try:
         servo_id = None if id_text.strip() == "all" else int(id_text)
+        if servo_id is not None and not 0 <= servo_id <= MAX_ID:
+            raise ValueError(f"servo ID {servo_id} outside 0..{MAX_ID}")
         value = _parse_fault_value(kind, value_text.strip()) if value_text.strip() else None
         after_s = float(after) if after else 0.0
+        if not (math.isfinite(after_s) and after_s >= 0.0):
+            raise ValueError(f"@AFTER_S must be a finite number of seconds >= 0, got {after.strip()!r}")
     except ValueError as exc:
         raise ValueError(f"fault {spec!r}: {exc}") from None
     return Fault(kind, servo_id, value, after_s)
@@ -85,5 +103,14 @@ def _parse_fault_value(kind: FaultKind, text: str) -> float:
                 raise ValueError(f"unknown hardware error bit {name!r} (one of {', '.join(_HW_BIT_NAMES)})")
             bits |= _HW_BIT_NAMES[name]
         return float(bits)
-    return float(text)
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"the value must be a finite number, got {text!r}")
+    if kind not in _FAULT_RANGE:
+        raise ValueError(f"{kind.value} takes no value")
+    low, high, integer, what = _FAULT_RANGE[kind]
+    if not low <= value <= high or (integer and value != int(value)):
+        bound = f">= {low:g}" if math.isinf(high) else f"{low:g}..{high:g}"
+        raise ValueError(f"the value is {what}: {'an integer ' if integer else ''}{bound}, got {text!r}")
+    return value
 
