@@ -58,23 +58,18 @@ def _npz_path(path: Path) -> Path:
 
 
 def _output_file(option: str, path: Path | None, overwrite: bool) -> Path | None:
-    """An output file checked before anything runs: its folder exists and is writable, it is not a
-    folder, and an existing file is replaced only with ``--overwrite``."""
+    """An output file checked before anything runs (:func:`weaver_sandbox.io.outfile.file_problem`):
+    its folder exists and is writable, it is not a folder, and an existing file is replaced only with
+    ``--overwrite``."""
+    from weaver_sandbox.io.outfile import file_problem, short
+
     if path is None:
         return None
     path = Path(os.path.expanduser(path))
-    parent = Path(os.path.abspath(path)).parent
-    if os.path.isdir(path):
-        problem = "is a folder; name a file"
-    elif not parent.is_dir():
-        problem = f"its folder {parent} does not exist; create it first"
-    elif not os.access(parent, os.W_OK | os.X_OK):
-        problem = f"cannot write in its folder {parent}"
-    elif os.path.lexists(path) and not overwrite:
-        problem = "exists; pass --overwrite to replace it, or choose another file"
-    else:
-        return path
-    raise UserInputError(f"{option} {path}: {problem}")
+    problem = file_problem(path, overwrite=overwrite)
+    if problem:
+        raise UserInputError(f"{option} {short(path)}: {problem}")
+    return path
 
 
 def _write_npz(path: Path, **arrays) -> None:

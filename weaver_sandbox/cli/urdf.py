@@ -15,17 +15,10 @@ from pathlib import Path
 import click
 
 from weaver_sandbox.cli.common import UserInputError
+from weaver_sandbox.io.outfile import file_problem, short
 
 #: The checked-in URDF, relative to the repository root.
 DEFAULT_URDF = Path(__file__).resolve().parents[2] / "urdf" / "weaver.urdf"
-#: Folders of the kernel's and devices' pseudo files: never a place for a URDF.
-SYSTEM_DIRS = ("/dev", "/proc", "/sys")
-
-
-def _short(path, keep: int = 100) -> str:
-    """``path`` for a one-line message: a long one keeps its start and end around '...'."""
-    text = os.fspath(path)
-    return text if len(text) <= keep else f"{text[: keep - 30]}...{text[-27:]}"
 
 
 def _tmp_path(path: Path) -> Path:
@@ -42,7 +35,7 @@ def _read_current(path: Path, expected: bytes) -> str | None:
         return None
     try:
         if not path.is_file():
-            raise UserInputError(f"--out {_short(path)}: is not a regular file")
+            raise UserInputError(f"--out {short(path)}: is not a regular file")
         with open(path, "rb") as f:
             head = f.read(len(expected) + 1)
         try:
@@ -50,31 +43,18 @@ def _read_current(path: Path, expected: bytes) -> str | None:
         except UnicodeDecodeError as exc:
             if exc.reason == "unexpected end of data" and len(head) > len(expected):
                 return ""  # a character cut at the end of what was read: longer than a URDF, so it differs
-            raise UserInputError(f"--out {_short(path)}: not a UTF-8 text file (byte {exc.start}), so not a "
+            raise UserInputError(f"--out {short(path)}: not a UTF-8 text file (byte {exc.start}), so not a "
                                  "URDF written by weaver urdf") from None
         return "" if len(head) > len(expected) else text
     except OSError as exc:
-        raise UserInputError(f"--out {_short(path)}: cannot read it: {exc.strerror or exc}") from None
+        raise UserInputError(f"--out {short(path)}: cannot read it: {exc.strerror or exc}") from None
 
 
 def _write_problem(path: Path, overwrite: bool) -> str | None:
-    """Why ``path`` may not be written (see the module docstring), or None."""
-    parent = Path(os.path.abspath(path)).parent
-    real_parent = Path(os.path.realpath(parent))
-    for base in SYSTEM_DIRS:
-        if real_parent == Path(base) or Path(base) in real_parent.parents:
-            return f"is in {base}, a system folder of pseudo files; write to an ordinary folder"
-    if not parent.is_dir():
-        return f"folder {_short(parent)} {'is not a folder' if os.path.lexists(parent) else 'does not exist'}; " \
-               "create it first"
-    name_max = os.pathconf(parent, "PC_NAME_MAX") if hasattr(os, "pathconf") else 255
-    if len(os.fsencode(path.name)) > name_max:
-        return f"file name is too long ({len(os.fsencode(path.name))} bytes, at most {name_max})"
-    if os.path.lexists(path) and (path.is_symlink() or not path.is_file()):
-        return "exists and is not a regular file; name a new file"
-    if os.path.lexists(path) and not overwrite:
-        return "exists and differs from a fresh generation; pass --overwrite to replace it, or choose another name"
-    return None
+    """Why ``path`` may not be written (:func:`weaver_sandbox.io.outfile.file_problem`), or None."""
+    return file_problem(path, overwrite=overwrite,
+                        exists_hint="differs from a fresh generation; pass --overwrite to replace it, or choose "
+                                    "another name")
 
 
 def _write(path: Path, data: bytes, overwrite: bool) -> None:
@@ -91,14 +71,14 @@ def _write(path: Path, data: bytes, overwrite: bool) -> None:
         try:
             os.link(tmp, path)
         except FileExistsError:
-            raise UserInputError(f"--out {_short(path)}: appeared while writing and was kept; pass --overwrite "
+            raise UserInputError(f"--out {short(path)}: appeared while writing and was kept; pass --overwrite "
                                  "to replace it") from None
         except OSError:  # no hard links on this file system
             if os.path.lexists(path):
-                raise UserInputError(f"--out {_short(path)}: appeared while writing and was kept") from None
+                raise UserInputError(f"--out {short(path)}: appeared while writing and was kept") from None
             os.replace(tmp, path)
     except OSError as exc:
-        raise UserInputError(f"--out {_short(path)}: cannot write it: {exc.strerror or exc}") from None
+        raise UserInputError(f"--out {short(path)}: cannot write it: {exc.strerror or exc}") from None
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
@@ -127,7 +107,7 @@ def urdf(out_path: Path, check: bool, overwrite: bool) -> None:
     if check:
         if current != text:
             reason = "is missing" if current is None else "differs from a fresh generation"
-            click.echo(f"{_short(out_path)} {reason}; run `weaver urdf --out {_short(out_path)} --overwrite`",
+            click.echo(f"{short(out_path)} {reason}; run `weaver urdf --out {short(out_path)} --overwrite`",
                        err=True)
             raise SystemExit(1)
         click.echo(f"{out_path} is up to date")
@@ -140,6 +120,6 @@ def urdf(out_path: Path, check: bool, overwrite: bool) -> None:
     except OSError as exc:
         problem = f"cannot check it: {exc.strerror or exc}"
     if problem:
-        raise UserInputError(f"--out {_short(out_path)}: {problem}")
+        raise UserInputError(f"--out {short(out_path)}: {problem}")
     _write(out_path, data, overwrite)
     click.echo(f"wrote {out_path}")

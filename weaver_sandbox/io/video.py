@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from weaver_sandbox.io.outfile import file_problem, short
+
 FORMATS = (".gif", ".mp4")
-#: Folders of the kernel's and devices' pseudo files: a video written there is lost or harmful.
-SYSTEM_DIRS = ("/dev", "/proc", "/sys")
 #: The stem is cut to this many bytes in the temporary file's name, so a name that fits NAME_MAX also has
 #: a temporary sibling that fits (``.<stem>.<pid>.partial<suffix>``).
 _TMP_STEM_MAX = 120
@@ -57,46 +57,19 @@ def _inside(path: Path, folder: Path) -> bool:
     return False
 
 
-def _short(path, keep: int = 100) -> str:
-    """``path`` for a one-line message: a long one keeps its start and end around '...'."""
-    text = os.fspath(path)
-    return text if len(text) <= keep else f"{text[: keep - 30]}...{text[-27:]}"
-
-
 def _path_problem(path: Path, overwrite: bool, out_dir) -> str | None:
     if out_dir is not None and (_inside(path, Path(out_dir)) or _inside(Path(out_dir), path)):
-        return (f"is inside --out {_short(out_dir)} (or is it, or holds it); the results folder holds only the "
+        return (f"is inside --out {short(out_dir)} (or is it, or holds it); the results folder holds only the "
                 "run's own files: write the video beside it")
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
         return f"unsupported format {suffix[:20] or '(none)'!r}; use .gif or .mp4"
-    parent = Path(os.path.abspath(path)).parent
-    real_parent = Path(os.path.realpath(parent))
-    for base in SYSTEM_DIRS:
-        if real_parent == Path(base) or Path(base) in real_parent.parents:
-            return f"is in {base}, a system folder of pseudo files; write the video to an ordinary folder"
-    if not parent.is_dir():
-        what = "is not a folder" if os.path.lexists(parent) else "does not exist"
-        return f"folder {parent} {what}; create it first"
-    name_max = os.pathconf(parent, "PC_NAME_MAX") if hasattr(os, "pathconf") else 255
-    if len(os.fsencode(path.name)) > name_max:
-        return f"file name is too long ({len(os.fsencode(path.name))} bytes, at most {name_max})"
-    if os.path.lexists(path):
-        if path.is_symlink() or not path.is_file():
-            return "exists and is not a regular file; name a new file"
-        if not overwrite:
-            return "exists; pass --overwrite to replace an earlier video, or choose another name"
-        if not _looks_like(path, suffix):
-            kind = "a GIF" if suffix == ".gif" else "an MP4"
-            return f"exists and is not {kind} video; --overwrite replaces only an earlier video, choose another name"
-    probe = _tmp_name(path)
-    try:
-        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-    except OSError as exc:
-        return f"cannot write in {parent}: {exc.strerror or exc}"
-    os.close(fd)
-    os.unlink(probe)
-    return None
+    problem = file_problem(path, overwrite=overwrite, probe_name=_tmp_name(path).name,
+                           exists_hint="pass --overwrite to replace an earlier video, or choose another name")
+    if problem is None and overwrite and os.path.lexists(path) and not _looks_like(path, suffix):
+        kind = "a GIF" if suffix == ".gif" else "an MP4"
+        return f"exists and is not {kind} video; --overwrite replaces only an earlier video, choose another name"
+    return problem
 
 
 def check_video_path(path: str | os.PathLike, *, overwrite: bool = False, out_dir=None,
@@ -114,7 +87,7 @@ def check_video_path(path: str | os.PathLike, *, overwrite: bool = False, out_di
     except OSError as exc:
         problem = f"cannot check it: {exc.strerror or exc}"
     if problem:
-        raise VideoPathError(f"{option} {_short(path)}: {problem}")
+        raise VideoPathError(f"{option} {short(path)}: {problem}")
     return p
 
 
@@ -258,8 +231,8 @@ class VideoRecorder:
         else:
             os.unlink(tmp)
             return
-        raise VideoPathError(f"video file {_short(self.path)} appeared during the run and was kept; this run's "
-                             f"video is in {_short(tmp)}")
+        raise VideoPathError(f"video file {short(self.path)} appeared during the run and was kept; this run's "
+                             f"video is in {short(tmp)}")
 
     def discard(self) -> None:
         """Drop the frames and any partial file (e.g. after an interrupted run)."""
