@@ -10,96 +10,33 @@ a second Ctrl-C (or ``--hold-s``), then torque goes off; SIGTERM and SIGHUP swit
 
 from __future__ import annotations
 
-import io
 import math
-import os
 import signal
 import sys
-import threading
-import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import click
-import numpy as np
 
 from weaver_sandbox.cli.common import UserInputError
+from weaver_sandbox.cli.hardware_emulate import emulate
+from weaver_sandbox.cli.hardware_options import (
+    _BAUD,
+    _CONFIG,
+    _DRY,
+    _HOLD,
+    _PORT,
+    _config,
+    _imu,
+    _npz_path,
+    _output_file,
+    _overwrite_option,
+    _seconds,
+    _write_npz,
+)
 
 if TYPE_CHECKING:
     from weaver_sandbox.hardware.signals import StopSignals
-
-_CONFIG = click.option("--config", "config_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-                       help="Hardware config YAML (default: weaver_sandbox/hardware/weaver.yaml).")
-_PORT = click.option("--port", default=None, help="Serial port (overrides the config), e.g. /dev/ttyUSB0.")
-_BAUD = click.option("--baud", type=int, default=None, help="Baud rate (overrides the config).")
-_DRY = click.option("--dry-run", is_flag=True, help="Read the servos and show the goals that would be sent; "
-                                                    "never enable torque or write a goal.")
-_HOLD = click.option("--hold-s", type=float, default=None,
-                     help="After a stop with safe_state hold: hold this long (s) before torque off "
-                          "(default: until Ctrl-C on a terminal, else 0).")
-
-
-def _overwrite_option(what: str):
-    return click.option("--overwrite", is_flag=True, help=f"Replace an existing {what} file.")
-
-
-def _seconds(option: str, value: float | None, *, zero_ok: bool = False) -> None:
-    """A duration option: a finite number of seconds, > 0 (>= 0 with ``zero_ok``); None (not given) passes."""
-    if value is None:
-        return
-    if not (math.isfinite(value) and (value >= 0.0 if zero_ok else value > 0.0)):
-        raise UserInputError(f"{option} must be a finite number of seconds {'>= 0' if zero_ok else '> 0'}, "
-                             f"got {value:g}")
-
-
-def _npz_path(path: Path) -> Path:
-    """The file numpy writes for ``path`` (it appends .npz to a name without it)."""
-    return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
-
-
-def _output_file(option: str, path: Path | None, overwrite: bool) -> Path | None:
-    """An output file checked before anything runs (:func:`weaver_sandbox.io.outfile.file_problem`):
-    its folder exists and is writable, it is not a folder, and an existing file is replaced only with
-    ``--overwrite``."""
-    from weaver_sandbox.io.outfile import file_problem, short
-
-    if path is None:
-        return None
-    path = Path(os.path.expanduser(path))
-    problem = file_problem(path, overwrite=overwrite)
-    if problem:
-        raise UserInputError(f"{option} {short(path)}: {problem}")
-    return path
-
-
-def _write_npz(path: Path, **arrays) -> None:
-    """Write ``arrays`` to ``path`` in one rename (an interrupted write leaves no half file)."""
-    from weaver_sandbox.io.results import atomic_write_bytes
-
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    atomic_write_bytes(path, buffer.getvalue())
-
-
-def _config(config_path: Path | None, port: str | None, baud: int | None):
-    from weaver_sandbox.hardware.config import HardwareConfigError, load_hardware_config
-
-    try:
-        return load_hardware_config(config_path, port=port, baud_rate=baud)
-    except HardwareConfigError as exc:
-        raise UserInputError(str(exc)) from None
-
-
-def _imu(cfg, config_path: Path | None):
-    """The configured IMU plug-in, started before the port is opened; a bad one is one line naming the file."""
-    from weaver_sandbox.hardware.config import HardwareConfigError
-    from weaver_sandbox.hardware.imu import load_imu
-
-    try:
-        return load_imu(cfg, "defaults" if config_path is None else str(config_path))
-    except HardwareConfigError as exc:
-        raise UserInputError(str(exc)) from None
-
 
 @click.group("hardware")
 def hardware() -> None:
@@ -294,133 +231,7 @@ def _build_controller(name: str, inclination: bool, dt_s: float, forward_mps: fl
     return stack, start_walking
 
 
-# --- emulate, torque-off, reboot ----------------------------------------------------------------
-
-
-@hardware.command("emulate")
-@_CONFIG
-@click.option("--fault", "faults", multiple=True, metavar="KIND:ID[=VALUE][@AFTER_S]",
-              help="Inject a fault (repeatable): missing, no_reply, crc, slow (ms), hw_error (overload, "
-                   "overheating, voltage, shock, encoder), overheat (deg C), voltage (V), wrong_model; ID or all.")
-@click.option("--physics", "scenario_name", default=None, metavar="SCENARIO",
-              help="Serve the 30 servos of a PyBullet simulation of this scenario (gravity, contacts, servo "
-                   "model), paced to real time, instead of unloaded servos.")
-@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Scenario override (with --physics).")
-@click.option("--plant-rate-hz", type=float, default=114.0, show_default=True,
-              help="With --physics: simulation steps per second between which goals and present values change.")
-@click.option("--link", "link_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="With --physics: publish simulated time and IMU to this file (IMU plug-in "
-                   "weaver_sandbox.hardware.emulator.link:LinkImu; a new file unless --overwrite).")
-@click.option("--pacing", type=click.Choice(["wall", "bus"]), default="wall", show_default=True,
-              help="With --physics: the simulation follows the wall clock (wall), or also waits for a client "
-                   "that went quiet for 50 ms (bus: only the bus timing differs from a direct simulation).")
-@click.option("--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="With --physics: write the simulation's ground truth per step to this .npz at the end "
-                   "(a new file in an existing folder, unless --overwrite).")
-@_overwrite_option("--record / --link")
-@click.option("--duration", "duration_s", type=float, default=None,
-              help="Stop after this many seconds (default: until Ctrl-C / SIGTERM).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the start pose and faults.")
-def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: str | None, overrides: tuple[str, ...],
-            plant_rate_hz: float, pacing: str, link_path: Path | None, record: Path | None, overwrite: bool,
-            duration_s: float | None, seed: int) -> None:
-    """Emulate the configured 30 servos on a pseudo-terminal until Ctrl-C / SIGTERM; prints the port to use."""
-    from weaver_sandbox.hardware.emulator.faults import parse_fault
-    from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
-
-    cfg = _config(config_path, None, None)
-    try:
-        parsed = [parse_fault(f) for f in faults]
-    except ValueError as exc:
-        raise UserInputError(f"--fault: {exc}") from None
-    configured = {int(i) for i in cfg.id_array().ravel()}
-    for spec, fault in zip(faults, parsed, strict=True):
-        if fault.servo_id is not None and fault.servo_id not in configured:
-            raise UserInputError(f"--fault {spec!r}: servo ID {fault.servo_id} is not configured "
-                                 f"(IDs {min(configured)}..{max(configured)} in the hardware config)")
-    _seconds("--duration", duration_s)
-    if seed < 0:
-        raise UserInputError(f"--seed must be >= 0, got {seed}")
-    if not (math.isfinite(plant_rate_hz) and plant_rate_hz > 0):
-        raise UserInputError(f"--plant-rate-hz must be a finite rate > 0 in Hz, got {plant_rate_hz:g}")
-    if scenario_name is None:
-        for option, given in (("--record", record), ("--link", link_path), ("--set", overrides)):
-            if given:
-                raise UserInputError(f"{option} needs --physics SCENARIO (unloaded servos have no simulation)")
-    record = _output_file("--record", None if record is None else _npz_path(record), overwrite)
-    link_path = _output_file("--link", link_path, overwrite)
-    if record is not None and link_path is not None and os.path.abspath(record) == os.path.abspath(link_path):
-        raise UserInputError(f"--record and --link name the same file {record}")
-    physics = None
-    if scenario_name is not None:
-        physics = _physics_bus(cfg, scenario_name, overrides, (plant_rate_hz, pacing), link_path, duration_s)
-        emu = physics[0]
-    else:
-        q0 = np.random.default_rng(seed).uniform(-0.05, 0.05, (6, 5))  # near zero: a start-up jump would show
-        emu = ServoBusEmulator.from_config(cfg, initial_q_rad=q0, seed=seed)
-    with emu:
-        for f in parsed:
-            emu.inject(f)
-        click.echo(f"emulating {len(cfg.id_array().ravel())} servos on {emu.port}", nl=True)
-        click.echo(f"try: weaver hardware ping --port {emu.port}   (Ctrl-C stops)")
-        if physics is not None:
-            click.echo(emu.description)
-        sys.stdout.flush()
-        _serve_until(duration_s)
-        wall = emu.wall()
-    click.echo(f"emulator stopped after {emu.packets_received} packets")
-    if physics is not None:
-        _finish_physics(physics, wall, record)
-
-
-def _serve_until(duration_s: float | None) -> None:
-    """Sleep until ``duration_s`` passed, Ctrl-C or SIGTERM."""
-    end = time.monotonic() + (float("inf") if duration_s is None else duration_s)
-    previous = signal.signal(signal.SIGTERM, signal.default_int_handler) \
-        if threading.current_thread() is threading.main_thread() else None
-    try:
-        while time.monotonic() < end:
-            time.sleep(min(0.1, max(0.0, end - time.monotonic())))
-    except KeyboardInterrupt:
-        pass
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-
-
-def _physics_bus(cfg, scenario_name: str, overrides, plant, link_path, duration_s):
-    """The simulation of a scenario behind the bus (``plant``: steps per second, pacing):
-    (emulator, plant, recorder, simulation)."""
-    plant_rate_hz, pacing = plant
-    from weaver_sandbox.cli.common import load_scenario_or_exit
-    from weaver_sandbox.core.robot import WEAVER
-    from weaver_sandbox.hardware.emulator.physics import physics_emulator
-    from weaver_sandbox.studies.runner import SeriesRecorder, build_simulation, random_streams
-
-    scenario = load_scenario_or_exit(scenario_name, [*overrides, f"sim.control_rate_hz={plant_rate_hz}"])
-    sim = build_simulation(scenario, random_streams(scenario.seed))
-    capacity = int(np.ceil(min(duration_s or 300.0, 300.0) * plant_rate_hz)) + 1
-    rec = SeriesRecorder(capacity)
-
-    def on_step(obs, truth, q_goal) -> None:
-        if rec.n < capacity:
-            rec.record(obs, truth, q_goal, WEAVER)
-
-    emu, plant = physics_emulator(sim, cfg, link_path, on_step, pacing=pacing)
-    link = f"; link {link_path}" if link_path else ""
-    emu.description = (f"physics: {scenario.name}, {plant_rate_hz:g} steps/s of {scenario.sim.physics_rate_hz:g} Hz "
-                       f"physics, {pacing} pacing; held in the stance until torque goes on{link}")
-    return emu, plant, rec, sim
-
-
-def _finish_physics(physics, wall_s: float, record: Path | None) -> None:
-    emu, plant, rec, sim = physics
-    rtf = plant.real_time_factor(wall_s)
-    click.echo(f"simulated {plant.steps * plant.dt_s:.2f} s in {plant.steps} steps; real-time factor {rtf:.2f}")
-    sim.close()
-    if record is not None:
-        _write_npz(record, real_time_factor=rtf, plant_dt_s=plant.dt_s, **rec.arrays())
-        click.echo(f"wrote {record}")
+# --- torque-off, reboot (emulate: cli/hardware_emulate.py) ------------------------------------------
 
 
 @hardware.command("torque-off")
@@ -458,3 +269,6 @@ def reboot(port, baud, config_path, ids: tuple[int, ...]) -> None:
     except StartRefused as exc:
         raise click.ClickException(str(exc)) from None
     click.echo(f"rebooted {len(done)} servo(s): {done}")
+
+
+hardware.add_command(emulate)
