@@ -32,6 +32,8 @@ class ImuSource(Protocol):
 def load_imu(config: HardwareConfig, source: str = "config") -> ImuSource | None:
     """Construct the configured IMU plug-in, or None. Raises :class:`HardwareConfigError` (one line
     ``SOURCE: imu.plugin: PROBLEM`` or ``SOURCE: imu.options: PROBLEM``; ``source``: the config file)."""
+    from weaver_sandbox.config.loader import one_line
+
     if config.imu is None:
         return None
     plugin = config.imu.plugin
@@ -42,21 +44,16 @@ def load_imu(config: HardwareConfig, source: str = "config") -> ImuSource | None
     try:
         cls = getattr(importlib.import_module(module_name), class_name)
     except Exception as exc:  # noqa: BLE001 -- importing a user's module may raise anything: one line
-        raise HardwareConfigError(f"{source}: imu.plugin: cannot load {plugin!r}: {_one_line(exc)}") from None
+        raise HardwareConfigError(f"{source}: imu.plugin: cannot load {plugin!r}: {one_line(exc, 300)}") from None
     if not isinstance(cls, type):
         raise HardwareConfigError(f"{source}: imu.plugin: {plugin} is not a class")
     try:
         imu = cls(**config.imu.options)
     except TypeError as exc:
-        raise HardwareConfigError(f"{source}: imu.options: {plugin} rejected them: {_one_line(exc)}") from None
+        raise HardwareConfigError(f"{source}: imu.options: {plugin} rejected them: {one_line(exc, 300)}") from None
     except Exception as exc:  # noqa: BLE001 -- a user's plug-in may raise anything: one line, not a traceback
         raise HardwareConfigError(f"{source}: imu.options: {plugin} failed to start: "
-                                  f"{type(exc).__name__}: {_one_line(exc)}") from None
+                                  f"{type(exc).__name__}: {one_line(exc, 300)}") from None
     if not isinstance(imu, ImuSource):
         raise HardwareConfigError(f"{source}: imu.plugin: {plugin} has no read() method")
     return imu
-
-
-def _one_line(exc: BaseException, limit: int = 300) -> str:
-    text = " ".join(str(exc).split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
