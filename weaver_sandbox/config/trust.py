@@ -21,7 +21,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from weaver_sandbox.core.plugins import PluginRegistry, absolute_target, confine_file_target, file_target, quoted
+from weaver_sandbox.core.plugins import (
+    PluginRegistry,
+    absolute_target,
+    confine_file_target,
+    failure_text,
+    file_target,
+    quoted,
+)
 
 #: (section, key) of every plug-in a scenario names.
 PLUGIN_KEYS = (("controller", "leg"), ("terrain", "type"), ("operator", "name"))
@@ -99,8 +106,7 @@ def _built(key: str, name: str, build) -> list[tuple[str, str]]:
     try:
         build()
     except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a user's plug-in may raise anything; one line
-        why = f"it called sys.exit({exc.code!r})" if isinstance(exc, SystemExit) else f"{type(exc).__name__}: {exc}"
-        return [(key, f"plug-in {quoted(name)} failed to build: {why}")]
+        return [(key, f"plug-in {quoted(name)} failed to build: {failure_text(exc)}")]
     return []
 
 

@@ -110,11 +110,11 @@ def import_file(path: Path, what: str = "plug-in") -> Any:
         spec.loader.exec_module(module)
     except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a user's file may raise anything; one line
         del sys.modules[mod_name]
-        raise ValueError(f"{what} file {path} failed to import: {_failure(exc)}") from None
+        raise ValueError(f"{what} file {path} failed to import: {failure_text(exc)}") from None
     return module
 
 
-def _failure(exc: BaseException) -> str:
+def failure_text(exc: BaseException) -> str:
     """``Type: message`` of an exception raised by a user's code, on one line of at most 300 characters."""
     if isinstance(exc, SystemExit):
         return f"it called sys.exit({exc.code!r})"
@@ -140,7 +140,7 @@ def import_target(target: str, base_dir: str | Path | None = None, what: str = "
         except ImportError as exc:
             raise ValueError(f"cannot import {what} module {where!r} (from {label}): {exc}") from None
         except (Exception, SystemExit) as exc:  # noqa: BLE001 -- the module's own code failed: one line
-            raise ValueError(f"{what} module {where!r} (from {label}) failed to import: {_failure(exc)}") from None
+            raise ValueError(f"{what} module {where!r} (from {label}) failed to import: {failure_text(exc)}") from None
     obj = getattr(module, attr, None)
     if obj is None:
         raise ValueError(f"{what} {label}: {where} has no attribute {attr!r}")
