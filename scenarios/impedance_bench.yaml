@@ -9,7 +9,7 @@ start: {x_m: 0.0, y_m: 0.0, yaw_deg: 0.0}
 command: {forward_mps: 0.0, lateral_mps: 0.0, yaw_rate_deg_s: 0.0, ramp_s: 1.0}   # standing: all six legs in stance
 gait: {pattern: tripod, stride_frequency_hz: 1.0, step_height_m: 0.05, duty_factor: null, phase_offsets: null}
 # the paper's impedance (c 1044 N/m, omega0 0.89 1/s, D 0.7) in the controller's defaults: time base 3
-# (core/impedance_model.py DEFAULT_TIME_SCALE, chosen by the contact-loop margin, docs/decisions.md) and
+# (core/impedance_model.py DEFAULT_TIME_SCALE, chosen by the contact-loop margin, D-022) and
 # the paper's constant pre-stress W/6 (on six standing legs about each leg's static share)
 controller:
   leg: impedance

@@ -32,7 +32,7 @@ def forget_handled_interrupt() -> None:
     mark even when Python code further up catches it; a ``python -m`` process then kills itself with
     SIGINT at exit (status -2) instead of ending with the ``sys.exit(130)`` the command chose. Any later
     ``PyRun_*`` call clears it. A Ctrl-C nobody caught still sets it again as it leaves the module.
-    Seen in about 4 % of SIGINTs sent as PyBullet loads (docs/decisions.md).
+    Seen in about 4 % of SIGINTs sent as PyBullet loads (D-116).
     """
     if sys.implementation.name != "cpython":
         return

@@ -26,7 +26,7 @@ from weaver_sandbox.cli.compare import check_batch_options, run_with_progress, s
               help="Cap every run's simulated time in s (smoke tests only: the report then says so).")
 @click.option("--profile", type=click.Choice(["reference", "fast"]), default="reference", show_default=True,
               help="Engine profile of every run (sim.profile; reproduce.json names it). fast (228 Hz) is not "
-              "validated for the static incline limits and the testbed: docs/decisions.md.")
+              "validated for the static incline limits and the testbed: D-103 (docs/design/performance.md).")
 @click.option("--no-run-plots", is_flag=True, help="Skip the per-run PNGs under runs/ (the report's figures stay).")
 @click.option("--record", is_flag=True, help="Also store reproduce.json (with the commit) as "
               "docs/reproduction/<quick|full>/reproduce.json and regenerate the README's table from it.")

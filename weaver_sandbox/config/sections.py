@@ -274,7 +274,7 @@ class Spread(StrictModel):
     """Run-to-run variation of a repetition, each drawn from the run's seed (uniform within +-):
     start pose (``start_xy_m`` on x0 and y0, ``start_yaw_deg``: a person setting the robot down on the
     start mark) and per-servo scale of torque constant and winding resistance (``servo_*_tolerance``,
-    fraction). Zero switches a source off. Assumed values: docs/decisions.md."""
+    fraction). Zero switches a source off. Assumed values: D-041 (docs/design/studies.md)."""
 
     start_xy_m: float = Field(0.03, ge=0, le=0.5, description="start position jitter, +- (m)")
     start_yaw_deg: float = Field(3.0, ge=0, le=30, description="start heading jitter, +- (deg)")

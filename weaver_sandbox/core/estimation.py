@@ -7,7 +7,7 @@ estimated from current, IMU roll and pitch); nothing uses ground truth.
 Foot forces (eq. 3) can have the legs' own weight compensated first (paper, sec. III-B: "the induced
 torques at each link are canceled by the gravity compensation"): :func:`foot_forces_coxa` with ``up_body``
 subtracts :func:`weaver_sandbox.core.mass_model.leg_holding_torques` (measured offsets with and without
-it: docs/decisions.md).
+it: D-012).
 """
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ def foot_forces_coxa(q_rad, torque_nm, params: WeaverParams = WEAVER, damping_m:
     * Conditioning: with the SVD ``J_v = U S V^T`` the solution is ``sum_i s_i / (s_i^2 + l_i^2) u_i
       v_i^T M``; ``damping_m`` (m) damps every direction (l_i = damping_m), and for s_3 < ``sigma_floor_m``
       the least observable direction gets l_3^2 += ``sigma_floor_m^2 (1 - (s_3 / sigma_floor_m)^2)``
-      (0 for ordinary poses, s_3 >= 0.068 m; ``sigma_floor_m = 0`` switches it off; docs/decisions.md).
+      (0 for ordinary poses, s_3 >= 0.068 m; ``sigma_floor_m = 0`` switches it off; D-004).
     """
     if damping_m < 0 or sigma_floor_m < 0:
         raise ValueError(f"damping_m and sigma_floor_m must be >= 0, got {damping_m}, {sigma_floor_m}")

@@ -5,7 +5,7 @@
 virtual seconds per real second, so the real-time ("effective") system is (m / X^2, b / X, c):
 natural frequency X omega0, the same damping ratio and static compliance 1/c. dz (m) is along the
 Coxa frame's z2 (down); F (N) is the foot force along z2. Used by the impedance controller, the
-analysis and the bridge; why a virtual clock: docs/decisions.md; why 3 by default: docs/decisions.md.
+analysis and the bridge; why a virtual clock: D-010; why 3 by default: D-022.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from weaver_sandbox.core.paper import IMPEDANCE_DAMPING_RATIO, IMPEDANCE_OMEGA0_
 OPENSHC_TIME_SCALE = 25.0
 #: The controller's default time stretch: the largest candidate of
 #: :data:`weaver_sandbox.core.analysis.sensing.TIME_SCALE_CANDIDATES` whose contact loop, with the
-#: force-sensing chain, keeps a gain margin of at least 2 (docs/decisions.md).
+#: force-sensing chain, keeps a gain margin of at least 2 (D-022).
 DEFAULT_TIME_SCALE = 3.0
 
 

@@ -215,11 +215,11 @@ class WeaverParams:
     #: Servo type per joint (table III).
     joint_servos: tuple[str, ...] = ("MX-64", "MX-106", "MX-106", "MX-64", "MX-64")
     #: ASSUMPTION: mechanical joint limits (rad), lower/upper per joint; the paper gives none
-    #: (tarsus +-2.4 rad; why: docs/decisions.md).
+    #: (tarsus +-2.4 rad; why: D-005).
     joint_lower_rad: tuple[float, ...] = (-1.3, -1.5708, -1.9, -2.6, -2.4)
     joint_upper_rad: tuple[float, ...] = (1.3, 1.5708, 1.9, 1.2, 2.4)
     #: ASSUMPTION: nominal standing foot position in each Coxa frame (x2, y2, z2), m: the body centre
-    #: 0.15 m above flat ground; y2 = 0.175 m from a workspace scan (docs/decisions.md).
+    #: 0.15 m above flat ground; y2 = 0.175 m from a workspace scan (D-006).
     nominal_foot_coxa_m: tuple[float, float, float] = (0.0, 0.175, 0.15)
 
     @cached_property

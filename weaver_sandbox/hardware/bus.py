@@ -87,7 +87,7 @@ class BusPort(sdk.PortHandler):
         until more arrive or the packet's deadline (start + timeout, ms) passes, instead of the SDK's
         loop of reads that each block ``read_poll_s``: that loop took and dropped the GIL every
         millisecond, and on a loaded host an emulator thread in the same process then lost every race
-        for it (up to 0.8 s without one packet answered; docs/decisions.md)."""
+        for it (up to 0.8 s without one packet answered; D-094)."""
         left_s = (self.packet_start_time + self.packet_timeout - self.getCurrentTime()) * 1e-3
         if left_s > 0 and self.ser.in_waiting < length:
             select.select([self.ser.fileno()], [], [], left_s)
@@ -114,7 +114,7 @@ _PORT_ERRORS = (OSError, serial.SerialException, termios.error, AttributeError)
 #: Packet timeout floor (ms) of :meth:`Bus.patient` exchanges: a healthy servo answers within a
 #: millisecond, so this costs time only for a servo that does not answer (4 attempts ~0.45 s; a bus
 #: without power is refused after ~14 s). Start-ups refused with two CPU-bound processes on 2 cores:
-#: 16 % at 50 ms, 6 % at 100 ms, 2 % at 200 ms (docs/decisions.md).
+#: 16 % at 50 ms, 6 % at 100 ms, 2 % at 200 ms (D-093).
 PATIENT_TIMEOUT_MS = 100.0
 
 

@@ -12,7 +12,7 @@ its scenario coefficient (``terrain.friction``, default 1.0), so the engine's ef
 The world evaluates the switch after every physics step (:meth:`weaver_sandbox.sim.world.SimRobot.step`),
 so a foot that starts sliding at ``mu_static`` gets ``mu_kinetic`` one physics step (about 1 ms)
 later. Limits (one coefficient per body, that delay, no anisotropy, no velocity dependence):
-docs/decisions.md.
+D-033 (docs/design/contact.md).
 
 :class:`FixedFriction` is the previous model (one coefficient, never switched) for comparisons.
 Both satisfy the :class:`FootFriction` protocol; the world only calls ``reset`` and ``update``.

@@ -9,7 +9,7 @@ every run bit-identical to one that never set them. :func:`configure_engine` is 
 before the first step.
 
 :data:`PROFILES` names presets of physics rate + these settings (``reference`` = the defaults at
-1140 Hz; ``fast`` chosen by ``weaver converge``, evidence in docs/decisions.md). No PyBullet
+1140 Hz; ``fast`` chosen by ``weaver converge``, evidence in D-103). No PyBullet
 import here: the client is passed in.
 """
 
@@ -48,7 +48,7 @@ BULLET_DEFAULTS = EngineSettings()
 #: rate of the convergence study that runs ~3x faster (fewer solver iterations save nothing: the solver
 #: already stops early). Flat and slope walking CoT / velocity stay within 2.4 %; the static incline
 #: verdicts (position at 45 and 50 deg) and the testbed do not (the stick-slip foot model's speed band
-#: sees the larger per-step contact speeds): docs/decisions.md.
+#: sees the larger per-step contact speeds): D-103 (docs/design/performance.md).
 PROFILES: dict[str, dict[str, Any]] = {
     "reference": {"physics_rate_hz": 1140.0, **BULLET_DEFAULTS.as_dict()},
     "fast": {"physics_rate_hz": 228.0, **BULLET_DEFAULTS.as_dict()},

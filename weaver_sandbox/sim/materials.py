@@ -4,7 +4,7 @@ Each :class:`FrictionPair` is the coefficient of the *pair* (rubber foot on that
 ``mu_static`` (largest tangential/normal force ratio before a sticking foot moves) and kinetic
 ``mu_kinetic`` (ratio while it slides), with the range the sources span and where the numbers come
 from. The values come from tribology tables and tilt-board measurements, never from the paper's
-incline limits (held-out validation). Rationale and caveats: docs/parameters-contact.md.
+incline limits (held-out validation). Rationale and caveats: D-034, docs/parameters.md.
 
 How the world uses them (:mod:`weaver_sandbox.sim.contact`): Bullet multiplies the two bodies'
 lateral friction coefficients, so a foot link set to a pair value on a terrain body whose own

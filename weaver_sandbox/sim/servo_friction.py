@@ -4,7 +4,7 @@ The budget tau_fm (:class:`~weaver_sandbox.core.servo_params.FrictionParams`) is
 friction torque the gearbox can exert; it rises with the motor and the external torque and, at
 low speed, by the Stribeck factor. How it is applied (a presliding spring that sticks below the
 budget and slides at it, instead of bam's stopping-torque clip that needs the joint inertia):
-docs/decisions.md. Output-shaft torques in Nm, speeds in rad/s.
+D-026 (docs/design/servo-model.md). Output-shaft torques in Nm, speeds in rad/s.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 
 from weaver_sandbox.core.servo_params import FrictionParams
 
-#: Presliding stiffness of the friction contact, Nm/rad (numerical; see docs/decisions.md).
+#: Presliding stiffness of the friction contact, Nm/rad (numerical; see D-026).
 PRESLIDING_STIFFNESS_NM_PER_RAD = 1000.0
 #: Damping ratio of the presliding spring against the armature alone.
 PRESLIDING_DAMPING_RATIO = 1.0

@@ -7,8 +7,8 @@ motor with temperature-dependent winding resistance, load-dependent gearbox fric
 (:mod:`~weaver_sandbox.sim.servo_friction`), two-node thermal model
 (:mod:`~weaver_sandbox.sim.servo_thermal`) and the firmware's protections
 (:mod:`~weaver_sandbox.sim.servo_firmware`). Parameters: :mod:`~weaver_sandbox.core.servo_params`;
-choices and measurements: docs/decisions.md. The hot path works in preallocated buffers
-(docs/decisions.md).
+choices: docs/design/servo-model.md (D-024..D-031). The hot path works in preallocated buffers
+(D-098).
 """
 
 from __future__ import annotations
@@ -288,7 +288,7 @@ class ServoBank:
 
     def supply_power_w(self, motor_power_w: np.ndarray) -> np.ndarray:
         """Supply power for motor powers from :meth:`motor_power_w` (shape (..., N)), IN PLACE:
-        max(P, 0) + standby (regeneration dissipated in the servo, docs/decisions.md)."""
+        max(P, 0) + standby (regeneration dissipated in the servo, D-029)."""
         np.maximum(motor_power_w, 0.0, out=motor_power_w)
         motor_power_w += self.supply_voltage_v * self.standby_current_a
         return motor_power_w

@@ -2,7 +2,7 @@
 
 Linearised about a sticking joint: J qddot = -K q - c qdot, K the position loop plus the presliding
 stiffness, c back-EMF + viscous + presliding damping + D term. Semi-implicit Euler (what PyBullet
-does) is stable iff K dt^2 + 2 c dt < 4 J, J including the armature (docs/decisions.md).
+does) is stable iff K dt^2 + 2 c dt < 4 J, J including the armature (D-030).
 """
 
 from __future__ import annotations

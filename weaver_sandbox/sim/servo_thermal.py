@@ -3,7 +3,7 @@
 C_w dT_w/dt = P_cu - (T_w - T_h) / Rth_wh,   C_h dT_h/dt = (T_w - T_h) / Rth_wh - (T_h - T_a) / Rth_ha,
 with the copper loss P_cu = I^2 R(T_w) and R(T) = R_ref (1 + alpha (T_w - T_ref)). Explicit Euler
 (the fastest time constant is seconds, the step a millisecond). Only the winding's copper loss
-heats the network (gear friction and electronics: docs/decisions.md).
+heats the network (gear friction and electronics: D-027).
 """
 
 from __future__ import annotations

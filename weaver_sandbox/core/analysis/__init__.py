@@ -9,5 +9,5 @@
 
 The impedance itself is :class:`weaver_sandbox.core.impedance_model.ImpedanceModel`; all times and
 frequencies here are real (wall-clock) ones. Sign: F_z is the ground's force on the foot along z2
-(down), a load step is F_z = -load and gives dz > 0 (the leg yields). Background: docs/decisions.md.
+(down), a load step is F_z = -load and gives dz > 0 (the leg yields). Background: D-017 (docs/design/impedance.md).
 """

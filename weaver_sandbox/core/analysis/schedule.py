@@ -3,7 +3,7 @@
 A schedule (e.g. the ``adaptive_impedance`` leg plug-in) moves c between two bounds with omega0 (virtual
 clock), D and the time scale held, so m = c / omega0^2 and b scale with c. Each stiffness of a grid
 over [c_min, c_max] is analysed frozen (as a fixed impedance: valid while c changes slowly compared
-with the loop, docs/decisions.md): the contact loop's gain margin with the force-sensing chain
+with the loop, D-109): the contact loop's gain margin with the force-sensing chain
 (:func:`.contact_loop.sensing_analysis`), the RK4 map's stability and the load-step figures. A
 schedule is refused when any point's margin is below :data:`.time_base.MIN_GAIN_MARGIN`.
 Stiffness in N/m, deflections in m, times in s, frequencies real-time.

@@ -21,7 +21,7 @@ or ``c_soft_n_per_m``) at a bounded logarithmic rate (``soften_rate_per_s``, ``s
 |d ln c / dt| in 1/s), so every value between the bounds is reached and none is jumped to. omega0, D
 (virtual clock) and the time scale are held, so m and b scale with c. The impedance itself is the
 ``impedance`` plug-in's (:class:`~weaver_sandbox.core.controllers.impedance.ImpedanceLegController`,
-composed, its model replaced each tick). Why these choices: docs/decisions.md.
+composed, its model replaced each tick). Why these choices: D-104..D-111.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from weaver_sandbox.core.robot import N_LEGS, WeaverParams
 
 #: Stiff bound: 4x the servo position loop's own spring along z2 at the nominal stance (4.79 kN/m at
 #: P gain 850, :func:`weaver_sandbox.core.analysis.sensing.operating_point`), so the virtual spring
-#: adds at most a fifth to the leg's compliance (docs/decisions.md).
+#: adds at most a fifth to the leg's compliance (D-106).
 DEFAULT_C_STIFF_N_PER_M = 20_000.0
 #: Modes of the schedule.
 STIFF, SOFT = "stiff", "soft"

@@ -14,7 +14,7 @@ Parameters: ``c_virt_n_per_m`` with either (``omega0_rad_s``, ``damping_ratio``,
 clock; default the paper's) or (``m_virt_kg``, ``b_virt_n_s_per_m``); given m and b, omega0 and D
 show the values they imply. A swing leg whose tangential
 force exceeds ``obstacle_force_threshold_n`` once its foot has left the ground asks the gait for
-``obstacle_extra_height_m`` more step height. Why each choice: docs/decisions.md, imp.md.
+``obstacle_extra_height_m`` more step height. Why each choice: docs/design/impedance.md.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from weaver_sandbox.core.kinematics import TIBIA_UP
 from weaver_sandbox.core.paper import IMPEDANCE_DAMPING_RATIO, IMPEDANCE_OMEGA0_RAD_S, IMPEDANCE_STIFFNESS_N_PER_M
 from weaver_sandbox.core.robot import N_LEGS, WeaverParams
 
-#: Named gravity compensations (why the default: docs/decisions.md).
+#: Named gravity compensations (why the default: D-020).
 CONSTANT_PRESTRESS, STATIC_SHARE, NO_COMPENSATION = "constant_prestress", "static_share", "none"
 GRAVITY_COMPENSATIONS = (CONSTANT_PRESTRESS, STATIC_SHARE, NO_COMPENSATION)
 #: Relative tolerance within which given omega0/D count as the ones m and b imply.

@@ -42,7 +42,7 @@ rotation vector is low-passed with ``filter_tau_s`` (default 0.5 s, i.e. slower 
 so the stance-set switches average out), then rate limited to ``max_rate_rad_s`` and clipped to
 ``max_inclination_rad`` (a guard against absurd plane fits, not part of the paper's method; its default
 75 deg lies above any slope a rubber foot of the material table can stand on, 57 deg at mu_s 1.56, so it
-never cuts a standable slope: docs/decisions.md). With fewer than three stance feet the last
+never cuts a standable slope: D-097). With fewer than three stance feet the last
 estimate is held.
 """
 

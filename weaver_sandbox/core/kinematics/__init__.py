@@ -5,7 +5,7 @@ handles one leg, six legs (6, 5) or a batch (N, 6, 5). Angles in rad, lengths in
 are in the leg's Coxa frame 2 (z2 toward the ground, :mod:`weaver_sandbox.core.robot`). Forces are
 what the foot exerts ON the ground (F_z2 > 0 standing). Topics: :mod:`.fk` (eqs. 1-2),
 :mod:`.frames` (world/body/Coxa transforms), :mod:`.jacobian` (eq. 3), :mod:`.control_angles`
-(eq. 10), :mod:`.ik` (eqs. 4-14). Conventions and the paper's misprints: docs/decisions.md.
+(eq. 10), :mod:`.ik` (eqs. 4-14). Conventions and the paper's misprints: D-003.
 """
 
 from weaver_sandbox.core.kinematics.control_angles import (

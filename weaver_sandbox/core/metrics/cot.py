@@ -13,7 +13,7 @@ from weaver_sandbox.core.robot import GRAVITY_M_S2, WEAVER
 
 #: Constant electrical power of the on-board electronics that are not servos (NUC, IMU, USB
 #: adapters, DC-DC losses), W, part of the paper's measured P = U I. An estimate from the parts'
-#: typical draw (docs/decisions.md), not a measurement: pass ``electronics_power_w`` to change it.
+#: typical draw (D-035), not a measurement: pass ``electronics_power_w`` to change it.
 ELECTRONICS_POWER_W = 12.0
 
 #: Forward speeds below this (m/s) count as no progress: the CoT is ``inf``.

@@ -15,7 +15,7 @@ from weaver_sandbox.core.operators.protocol import CourseLine, PlanarPose, wrap_
 
 @dataclass(frozen=True)
 class SteeringParams:
-    """Operator parameters (assumed human-like values: docs/decisions.md, "An operator that steers").
+    """Operator parameters (assumed human-like values: D-040).
 
     ``reaction_time_s``: delay between seeing a pose and acting on it; ``heading_gain_1_s``: yaw rate
     per rad of heading error; ``lookahead_m``: distance ahead on the course line the operator aims at;

@@ -42,7 +42,7 @@ class TestbedTerrain(LayeredTerrain):
     D    4.2..5.4        bigger stones (5-13 cm), some movable, base rising toward +x0 / -y0
     ===  ==============  =====================================================================
 
-    Width 1.35 m (|y0| <= 0.675; an assumption, the paper gives no width: docs/decisions.md),
+    Width 1.35 m (|y0| <= 0.675; an assumption, the paper gives no width: D-039),
     flat ground beyond, no side boards; :meth:`surface_extent` is A-D. B-D share one heightfield (5 cm cells) whose
     texture and incline are drawn from the seed and fade to 0 at every segment boundary, so no
     segment's relief leaks into its neighbour; each rubble segment holds one fixed flat-topped stone

@@ -7,6 +7,6 @@
 * :mod:`.compare` -- sim vs analytic vs lumped model and the causes in numbers (JSON-ready, SI units);
 * :mod:`.text`, :mod:`.figure` -- the terminal summary and the plot.
 
-Why the bench is built so: docs/decisions.md; what it shows under the identified gearbox
-friction (a step inside the friction margin is held): docs/decisions.md.
+Why the bench is built so: D-019; what it shows under the identified gearbox
+friction (a step inside the friction margin is held): D-081 (docs/design/impedance.md).
 """

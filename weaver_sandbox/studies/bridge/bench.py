@@ -26,7 +26,7 @@ from weaver_sandbox.studies.runner import build_scenario_controller, build_simul
 #: The bench's scenario file in ``scenarios/``.
 BENCH_SCENARIO = "impedance_bench"
 #: Default load step (N): a 3 kg payload, about 5 N per leg, 4.8 mm of static deflection at c = 1044 N/m
-#: with an ideal force sensor; inside the gearboxes' friction margin (docs/decisions.md).
+#: with an ideal force sensor; inside the gearboxes' friction margin (D-081).
 DEFAULT_FORCE_N = 30.0
 #: Window before the step over which the reference (zero) of every signal is averaged (s).
 PRE_WINDOW_S = 0.25

@@ -4,7 +4,7 @@ Per leg the servo position loops' spring and back-EMF damping (mapped to the foo
 Jacobian, foot held) in series with the commanded retraction; rotor inertia moves with the body; the
 servo model's own gearbox friction (load-dependent budget, sticking presliding state) acts on the
 motion but not on the currents. SI units, z along
-the body's vertical; the attribution of the simulator's differences: docs/decisions.md.
+the body's vertical; the attribution of the simulator's differences: D-082 (docs/design/impedance.md).
 """
 
 from __future__ import annotations

@@ -77,10 +77,10 @@ def _validation_lines(v: Mapping | None) -> list[str]:
 def _fast_line(fast: Mapping) -> str:
     if fast.get("setting"):
         return (f"The study's coarsest setting that holds: **{fast['setting']}** ({fast['speedup']:.2f}x). "
-                "`sim.profile: fast` is documented in docs/decisions.md.")
+                "`sim.profile: fast` is documented in D-103 (docs/design/performance.md).")
     return ("No setting of the study that runs faster holds every metric and verdict, so `sim.profile: fast` "
             "(`--set sim.profile=fast`, `weaver reproduce --profile fast`) is a documented compromise, not a "
-            "validated equivalent: docs/decisions.md.")
+            "validated equivalent: D-103 (docs/design/performance.md).")
 
 
 def performance_block(study: Mapping | None, validation: Mapping | None = None) -> str:
