@@ -110,8 +110,8 @@ def test_physics_bus_reports_gravity_loaded_currents_and_ends_with_torque_off():
 
 # One climb of slope_20 varies strongly from run to run (forward progress 0.15-0.38 m for the same command):
 # the direct simulation alone, seeds 0-9, rises 0.42-1.75 x seed 0's rise over the same 11 s walk, and nine
-# bus runs of seed 0 on an idle machine rose 0.47-1.28 x (D-076,
-# docs/design/hardware.md). A bus run is therefore judged against that spread, widened for the tail of a ten-sample range; a bus
+# bus runs of seed 0 on an idle machine rose 0.47-1.28 x (D-076, docs/design/hardware.md).
+# A bus run is therefore judged against that spread, widened for the tail of a ten-sample range; a bus
 # that does not walk (rise and progress near 0) still fails. The earlier band, 20 % of seed 0's rise,
 # missed in 3 of those 9.
 RISE_RATIO_BAND = (0.3, 2.0)
