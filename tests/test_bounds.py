@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from weaver_sandbox.config.scenario import ScenarioError, load_scenario, validate_scenario
+from weaver_sandbox.core.dynamixel.datasheet import MX64
+from weaver_sandbox.core.dynamixel.identified import servo_parameters
 from weaver_sandbox.core.metrics import summarize_segments, tick_mask, variance_reduction_runs
 from weaver_sandbox.core.operators import CourseLine, OperatedCommand, PlanarPose, make_operator
-from weaver_sandbox.core.robot import MX64
-from weaver_sandbox.core.servo_params import servo_parameters
 from weaver_sandbox.core.termination import GOAL_REACHED, LEFT_TERRAIN, STATUSES, TerminationMonitor, TerminationRules
 from weaver_sandbox.sim.servo_model import ServoBank
 from weaver_sandbox.sim.terrain import make_terrain

@@ -10,8 +10,8 @@ import pytest
 from pydantic import ValidationError
 
 from weaver_sandbox.config.sections import PhysicsUncertainty, Sim
-from weaver_sandbox.core.robot import MX64, MX106
-from weaver_sandbox.core.servo_params import BUDGET_TERMS, scaled_parameters, servo_parameters
+from weaver_sandbox.core.dynamixel.datasheet import MX64, MX106
+from weaver_sandbox.core.dynamixel.identified import BUDGET_TERMS, scaled_parameters, servo_parameters
 from weaver_sandbox.studies.runner import servo_units
 
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from weaver_sandbox.core.robot import MX64, MX106, WEAVER
+from weaver_sandbox.core.dynamixel.datasheet import MX64, MX106
+from weaver_sandbox.core.robot import WEAVER
 
 
 def test_table_iii_numbers():

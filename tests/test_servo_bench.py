@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from weaver_sandbox.cli import main
-from weaver_sandbox.core.robot import MX64, MX106
+from weaver_sandbox.core.dynamixel.datasheet import MX64, MX106
 from weaver_sandbox.studies import servo_bench as sb
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from weaver_sandbox.core.robot import MX64, MX106
+from weaver_sandbox.core.dynamixel.datasheet import MX64, MX106
 from weaver_sandbox.sim.servo_firmware import (
     OVERHEATING_ERROR,
     OVERLOAD_ERROR,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from weaver_sandbox.core.servo_params import MX64_PARAMETERS, MX106_PARAMETERS
+from weaver_sandbox.core.dynamixel.identified import MX64_PARAMETERS, MX106_PARAMETERS
 from weaver_sandbox.sim.servo_friction import FrictionBudget, PreslidingFriction
 
 BOTH = FrictionBudget([MX64_PARAMETERS.friction, MX106_PARAMETERS.friction])

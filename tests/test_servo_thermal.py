@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from weaver_sandbox.core.servo_params import ALPHA_CU_PER_K, MAXON_RE25_THERMAL
+from weaver_sandbox.core.dynamixel.identified import ALPHA_CU_PER_K, MAXON_RE25_THERMAL
 from weaver_sandbox.sim.servo_thermal import MotorThermal
 
 

@@ -45,6 +45,7 @@ from weaver_sandbox.cli.analyze_inputs import (
     _check_samples,
 )
 from weaver_sandbox.cli.common import UserInputError, out_folder_option
+from weaver_sandbox.core import paper
 
 #: Relative tolerance for --mass, --stiffness and --omega0 given together (c = m omega0^2).
 CONSISTENCY_RTOL = 1e-3
@@ -201,7 +202,7 @@ def analyse_schedule(models, rate, chain, stage):
 @click.option("--omega0", type=float, default=None, help="Natural frequency of eq. 20 in 1/s, 0.01..100 [paper: 0.89].")
 @click.option("--damping", type=float, default=None, help="Damping ratio D, 0..10 [paper: 0.7].")
 @click.option("--mass", type=float, default=None, help="Virtual mass in kg (replaces --omega0 or --stiffness).")
-@click.option("--rate", type=float, default=38.0, show_default=True,
+@click.option("--rate", type=float, default=paper.SERVO_BUS_RATE_HZ, show_default=True,
               help="Control rate in Hz, 0.1..1000 (one RK4 step per tick).")
 @click.option("--time-scale", type=float, default=_default_time_scale, show_default="the impedance controller's",
               help="Virtual seconds integrated per real second, 0.1..100 (1: literal; OpenSHC uses 25).")

@@ -14,6 +14,8 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from weaver_sandbox.config.loader import show_value
+from weaver_sandbox.core import paper
+from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 
 
 class StrictModel(BaseModel):
@@ -97,7 +99,7 @@ class Gait(StrictModel):
 class Imu(StrictModel):
     """IMU model: roll and pitch at ``rate_hz`` with white noise and a constant bias."""
 
-    rate_hz: float = Field(100.0, gt=0, le=1000)
+    rate_hz: float = Field(paper.IMU_RATE_HZ, gt=0, le=1000)
     noise_std_deg: float = Field(0.1, ge=0, le=10)
     bias_deg: list[Annotated[float, Field(ge=-10, le=10)]] = Field(
         default_factory=lambda: [0.0, 0.0], min_length=2, max_length=2, description="roll, pitch bias (deg)"
@@ -138,7 +140,7 @@ class PhysicsUncertainty(StrictModel):
     gear_viscous_scale: float = Field(1.0, ge=0.25, le=4, description="x gearbox viscous friction K_v (-)")
 
     def servo_scales(self) -> dict[str, float]:
-        """The factors as keyword arguments of :func:`weaver_sandbox.core.servo_params.scaled_parameters`."""
+        """The factors as keyword arguments of :func:`weaver_sandbox.core.dynamixel.identified.scaled_parameters`."""
         return {"thermal_resistance": self.thermal_resistance_scale, "thermal_capacity": self.thermal_capacity_scale,
                 "gear_friction": self.gear_friction_scale, "gear_viscous": self.gear_viscous_scale}
 
@@ -156,8 +158,8 @@ class Sim(StrictModel):
     """
 
     profile: str | None = Field(None, description="named preset: reference | fast; null = keys as written")
-    physics_rate_hz: float = Field(1140.0, ge=100, le=20000)
-    control_rate_hz: float = Field(38.0, gt=0, le=1000, validate_default=True)
+    physics_rate_hz: float = Field(REFERENCE_PHYSICS_RATE_HZ, ge=100, le=20000)
+    control_rate_hz: float = Field(paper.SERVO_BUS_RATE_HZ, gt=0, le=1000, validate_default=True)
     solver_iterations: int = Field(50, ge=1, le=1000, description="Bullet numSolverIterations")
     erp: float = Field(0.2, ge=0, le=1, description="Bullet erp (joint constraints)")
     contact_erp: float = Field(0.08, ge=0, le=1, description="Bullet contactERP")

@@ -22,91 +22,14 @@ from functools import cached_property
 
 import numpy as np
 
+from weaver_sandbox.core import paper
+from weaver_sandbox.core.dynamixel.datasheet import SERVOS, ServoSpec
+
 #: Joint names of one leg, proximal to distal (yaw-roll-pitch-pitch-pitch).
 JOINT_NAMES: tuple[str, ...] = ("coxa", "coxa_t", "femur", "tibia", "tarsus")
 N_LEGS = 6
 N_JOINTS = 5
 GRAVITY_M_S2 = 9.81
-
-
-@dataclass(frozen=True)
-class ServoSpec:
-    """One Dynamixel servo type at the paper's 14.8 V supply.
-
-    Datasheet values (ROBOTIS e-manual, 2.0 firmware) and one published identification (Rhoban's
-    "bam", model m1) of torque constant, winding resistance, reflected rotor inertia (armature) and
-    friction, all referred to the output shaft.
-    """
-
-    model: str
-    model_number: int  #: Protocol 2.0 model number, checked at ping.
-    supply_voltage_v: float
-    stall_torque_nm: float
-    stall_current_a: float
-    no_load_speed_rad_s: float
-    gear_ratio: float
-    mass_kg: float
-    kt_nm_per_a: float  #: identified torque constant (bam m1)
-    resistance_ohm: float  #: identified winding resistance (bam m1)
-    armature_kg_m2: float  #: rotor inertia reflected through the gearbox (bam m1)
-    coulomb_friction_nm: float
-    viscous_friction_nm_s_per_rad: float
-    #: The paper's torque calibration gain k_C (table III). Its current signal is not in ampere:
-    #: 22.22 / 16.06 = 1.38 matches the stall-torque ratio 10.0 / 7.3 = 1.37, and k_C times 0.45
-    #: gives each servo's stall torque, so the paper's signal is a normalised current with stall
-    #: near 0.45. Kept for reference; the sandbox works in ampere with :attr:`k_c_nm_per_a`.
-    k_c_paper: float
-
-    @property
-    def k_c_nm_per_a(self) -> float:
-        """Torque calibration gain in Nm/A used for M = k_C * I (stall torque / stall current)."""
-        return self.stall_torque_nm / self.stall_current_a
-
-    @property
-    def current_to_paper_signal(self) -> float:
-        """Factor from ampere to the paper's (normalised) current signal, so k_c_paper applies."""
-        return self.k_c_nm_per_a / self.k_c_paper
-
-
-def _rpm(rpm: float) -> float:
-    return rpm * 2.0 * np.pi / 60.0
-
-
-MX64 = ServoSpec(
-    model="MX-64",
-    model_number=311,
-    supply_voltage_v=14.8,
-    stall_torque_nm=7.3,
-    stall_current_a=5.2,
-    no_load_speed_rad_s=_rpm(78.0),
-    gear_ratio=200.0,
-    mass_kg=0.135,
-    kt_nm_per_a=1.622,
-    resistance_ohm=3.949,
-    armature_kg_m2=0.01195,
-    coulomb_friction_nm=0.0904,
-    viscous_friction_nm_s_per_rad=0.0117,
-    k_c_paper=16.06,
-)
-
-MX106 = ServoSpec(
-    model="MX-106",
-    model_number=321,
-    supply_voltage_v=14.8,
-    stall_torque_nm=10.0,
-    stall_current_a=6.3,
-    no_load_speed_rad_s=_rpm(55.0),
-    gear_ratio=225.0,
-    mass_kg=0.153,
-    kt_nm_per_a=2.191,
-    resistance_ohm=2.965,
-    armature_kg_m2=0.0266,
-    coulomb_friction_nm=0.1035,
-    viscous_friction_nm_s_per_rad=0.0352,
-    k_c_paper=22.22,
-)
-
-SERVOS: dict[str, ServoSpec] = {"MX-64": MX64, "MX-106": MX106}
 
 
 @dataclass(frozen=True)
@@ -202,16 +125,16 @@ def _make_legs(length_m: float, width_front_m: float, width_middle_m: float) -> 
 class WeaverParams:
     """The whole robot: table III plus the joint limits and nominal pose the sandbox uses."""
 
-    mass_kg: float = 7.03
+    mass_kg: float = paper.MASS_KG
     body_length_m: float = 0.35  #: L_B
     body_width_front_m: float = 0.18  #: W_A
     body_width_middle_m: float = 0.28  #: W_B
     #: ASSUMPTION: thickness of the body box (not in the paper); used by the URDF only.
     body_thickness_m: float = 0.08
     leg: LegGeometry = field(default_factory=LegGeometry)
-    supply_voltage_v: float = 14.8
-    servo_bus_rate_hz: float = 38.0
-    imu_rate_hz: float = 100.0
+    supply_voltage_v: float = paper.SUPPLY_VOLTAGE_V
+    servo_bus_rate_hz: float = paper.SERVO_BUS_RATE_HZ
+    imu_rate_hz: float = paper.IMU_RATE_HZ
     #: Servo type per joint (table III).
     joint_servos: tuple[str, ...] = ("MX-64", "MX-106", "MX-106", "MX-64", "MX-64")
     #: ASSUMPTION: mechanical joint limits (rad), lower/upper per joint; the paper gives none

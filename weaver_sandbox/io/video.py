@@ -25,7 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from weaver_sandbox.core import paper
 from weaver_sandbox.io.outfile import file_problem, short
+
+#: Smallest and largest frame side, pixels.
+MIN_SIDE_PX = 16
+MAX_SIDE_PX = 4096
 
 FORMATS = (".gif", ".mp4")
 #: The stem is cut to this many bytes in the temporary file's name, so a name that fits NAME_MAX also has
@@ -121,8 +126,8 @@ class VideoRecorder:
                              "-e \".[video]\", it bundles ffmpeg); or write a .gif instead")
         if not (isinstance(every, int) and every >= 1):
             raise ValueError(f"every must be an integer >= 1, got {every!r}")
-        if not (16 <= width <= 4096 and 16 <= height <= 4096):
-            raise ValueError(f"video size must be 16..4096 pixels per side, got {width} x {height}")
+        if not (MIN_SIDE_PX <= width <= MAX_SIDE_PX and MIN_SIDE_PX <= height <= MAX_SIDE_PX):
+            raise ValueError(f"video size must be {MIN_SIDE_PX}..{MAX_SIDE_PX} pixels per side, got {width} x {height}")
         if fps is not None and not fps > 0:
             raise ValueError(f"fps must be > 0, got {fps}")
         self.format = suffix
@@ -141,7 +146,7 @@ class VideoRecorder:
         if tick_index % self.every:
             return
         if self._dt_s is None:
-            self._dt_s = float(getattr(sim, "dt_s", 1.0 / 38.0))
+            self._dt_s = float(getattr(sim, "dt_s", 1.0 / paper.SERVO_BUS_RATE_HZ))
         self.add_frame(self.render(sim))
 
     def render(self, sim) -> np.ndarray:

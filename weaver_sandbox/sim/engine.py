@@ -18,6 +18,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from weaver_sandbox.core import paper
+
 
 @dataclass(frozen=True)
 class EngineSettings:
@@ -40,6 +42,12 @@ class EngineSettings:
         return asdict(self)
 
 
+#: Physics steps per control tick of the reference profile, and its physics rate (30 x 38 Hz = 1140 Hz).
+REFERENCE_SUBSTEPS = 30
+REFERENCE_PHYSICS_RATE_HZ = REFERENCE_SUBSTEPS * paper.SERVO_BUS_RATE_HZ
+#: Physics steps per control tick of the ``fast`` profile (6 x 38 Hz = 228 Hz).
+FAST_SUBSTEPS = 6
+
 #: PyBullet's own start-up values (see the module docstring).
 BULLET_DEFAULTS = EngineSettings()
 
@@ -50,8 +58,8 @@ BULLET_DEFAULTS = EngineSettings()
 #: verdicts (position at 45 and 50 deg) and the testbed do not (the stick-slip foot model's speed band
 #: sees the larger per-step contact speeds): docs/decisions.md.
 PROFILES: dict[str, dict[str, Any]] = {
-    "reference": {"physics_rate_hz": 1140.0, **BULLET_DEFAULTS.as_dict()},
-    "fast": {"physics_rate_hz": 228.0, **BULLET_DEFAULTS.as_dict()},
+    "reference": {"physics_rate_hz": REFERENCE_PHYSICS_RATE_HZ, **BULLET_DEFAULTS.as_dict()},
+    "fast": {"physics_rate_hz": FAST_SUBSTEPS * paper.SERVO_BUS_RATE_HZ, **BULLET_DEFAULTS.as_dict()},
 }
 
 

@@ -1,6 +1,6 @@
 """Gearbox friction of N servos: bam's load-dependent friction budget with a presliding state.
 
-The budget tau_fm (:class:`~weaver_sandbox.core.servo_params.FrictionParams`) is the largest
+The budget tau_fm (:class:`~weaver_sandbox.core.dynamixel.identified.FrictionParams`) is the largest
 friction torque the gearbox can exert; it rises with the motor and the external torque and, at
 low speed, by the Stribeck factor. How it is applied (a presliding spring that sticks below the
 budget and slides at it, instead of bam's stopping-torque clip that needs the joint inertia):
@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from weaver_sandbox.core.servo_params import FrictionParams
+from weaver_sandbox.core.dynamixel.identified import FrictionParams
 
 #: Presliding stiffness of the friction contact, Nm/rad (numerical; see docs/decisions.md).
 PRESLIDING_STIFFNESS_NM_PER_RAD = 1000.0

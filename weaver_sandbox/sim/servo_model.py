@@ -6,7 +6,7 @@ servo: position PID in control-table units (:mod:`~weaver_sandbox.sim.servo_pid`
 motor with temperature-dependent winding resistance, load-dependent gearbox friction
 (:mod:`~weaver_sandbox.sim.servo_friction`), two-node thermal model
 (:mod:`~weaver_sandbox.sim.servo_thermal`) and the firmware's protections
-(:mod:`~weaver_sandbox.sim.servo_firmware`). Parameters: :mod:`~weaver_sandbox.core.servo_params`;
+(:mod:`~weaver_sandbox.sim.servo_firmware`). Parameters: :mod:`~weaver_sandbox.core.dynamixel.identified`;
 choices and measurements: docs/decisions.md. The hot path works in preallocated buffers
 (docs/decisions.md).
 """
@@ -17,22 +17,23 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from weaver_sandbox.core.robot import ServoSpec
-from weaver_sandbox.core.servo_params import AMBIENT_C, ServoParameters, servo_parameters
+from weaver_sandbox.core import paper
+from weaver_sandbox.core.dynamixel import units
+from weaver_sandbox.core.dynamixel.datasheet import ServoSpec
+from weaver_sandbox.core.dynamixel.identified import AMBIENT_C, ServoParameters, servo_parameters
 from weaver_sandbox.sim.servo_firmware import FirmwareSettings, Protection
 from weaver_sandbox.sim.servo_friction import FrictionBudget, PreslidingFriction
 from weaver_sandbox.sim.servo_pid import TICKS_PER_RAD, PidGains, PositionPid, clip
 from weaver_sandbox.sim.servo_thermal import MotorThermal
 from weaver_sandbox.sim.servo_validate import check_options, per_servo
 
-#: PWM value of 100 % duty (PWM Limit maximum; unit about 0.113 %).
-PWM_FULL_SCALE = 885.0
-#: Present Current unit, A.
-CURRENT_UNIT_A = 3.36e-3
+#: PWM value of 100 % duty and the Present Current unit, A (:mod:`weaver_sandbox.core.dynamixel.units`).
+PWM_FULL_SCALE = units.PWM_FULL_SCALE
+CURRENT_UNIT_A = units.CURRENT_UNIT_A
 #: ASSUMPTION: period of the firmware's position loop, s (enters only the I and D conversions).
 FIRMWARE_PERIOD_S = 1e-3
 #: Standby current per servo, A (e-manual, MX-64(2.0) / MX-106(2.0) specifications).
-STANDBY_CURRENT_A = 0.1
+STANDBY_CURRENT_A = units.STANDBY_CURRENT_A
 #: Period of the slow loop (heating, temperature and overload checks), s; numerical choice.
 SLOW_PERIOD_S = 0.01
 
@@ -76,7 +77,7 @@ class ServoBank:
         *,
         current_noise_a: float = 0.0,
         rng: np.random.Generator | None = None,
-        supply_voltage_v: float = 14.8,
+        supply_voltage_v: float = paper.SUPPLY_VOLTAGE_V,
         pwm_limit: float | np.ndarray = PWM_FULL_SCALE,
         quantise_encoder: bool = True,
         standby_current_a: float = STANDBY_CURRENT_A,

@@ -12,14 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from weaver_sandbox.core.dynamixel import units
 from weaver_sandbox.sim.servo_validate import per_servo
 
-#: Encoder ticks per revolution (12 bit absolute encoder).
-TICKS_PER_REV = 4096
-#: Encoder ticks per radian.
-TICKS_PER_RAD = TICKS_PER_REV / (2.0 * np.pi)
-#: Largest gain value of the control table.
-GAIN_MAX = 16383
+#: Encoder ticks per radian and the largest gain value (the facts: :mod:`weaver_sandbox.core.dynamixel.units`).
+TICKS_PER_RAD = units.TICKS_PER_RAD
+GAIN_MAX = units.GAIN_MAX
 #: The clip ufunc itself (``np.clip`` adds a Python wrapper around it).
 clip = np._core.umath.clip
 
@@ -31,7 +29,7 @@ class PidGains:
     Each is a scalar or an (N,) array. Firmware defaults: P = 850, I = 0, D = 0.
     """
 
-    p: float | np.ndarray = 850.0
+    p: float | np.ndarray = units.DEFAULT_POSITION_P_GAIN
     i: float | np.ndarray = 0.0
     d: float | np.ndarray = 0.0
 
@@ -61,10 +59,10 @@ class PositionPid:
         for arr, name in ((p, "p"), (i, "i"), (d, "d")):
             if np.any(arr < 0.0) or np.any(arr > GAIN_MAX):
                 raise ValueError(f"PID gain {name}: must lie in 0..{GAIN_MAX}")
-        self.kp = p / 128.0  # PWM per tick
-        self.ki = i / 65536.0  # PWM per (tick * firmware cycle)
+        self.kp = p / units.KP_DIVISOR  # PWM per tick
+        self.ki = i / units.KI_DIVISOR  # PWM per (tick * firmware cycle)
         # PWM per (rad/s) of measured speed: K_D * ticks/rad * T_fw
-        self.kd_rad_s = d / 16.0 * TICKS_PER_RAD * self.firmware_period_s
+        self.kd_rad_s = d / units.KD_DIVISOR * TICKS_PER_RAD * self.firmware_period_s
         self._use_i = bool(np.any(self.ki > 0.0))
         self._use_d = bool(np.any(self.kd_rad_s > 0.0))
         self._integral_max = np.zeros(self.n)  # integrator held at 0 where I = 0

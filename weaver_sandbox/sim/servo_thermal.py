@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from weaver_sandbox.core.servo_params import AMBIENT_C, ThermalParams
+from weaver_sandbox.core.dynamixel.identified import AMBIENT_C, ThermalParams
 
 
 class MotorThermal:

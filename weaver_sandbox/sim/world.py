@@ -44,6 +44,7 @@ with quiet_stdout_fd((1, 2)):
     import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from weaver_sandbox.core import paper
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import (
     body_from_coxa,
@@ -63,7 +64,7 @@ from weaver_sandbox.sim.servo_model import PidGains, ServoBank, quantise_positio
 
 #: The generated URDF (``weaver urdf``), relative to the repository root.
 DEFAULT_URDF = Path(__file__).resolve().parents[2] / "urdf" / "weaver.urdf"
-DEFAULT_CONTROL_DT_S = 1.0 / 38.0
+DEFAULT_CONTROL_DT_S = 1.0 / paper.SERVO_BUS_RATE_HZ
 DEFAULT_SUBSTEPS = 26
 DEFAULT_PHYSICS_DT_S = DEFAULT_CONTROL_DT_S / DEFAULT_SUBSTEPS
 _RATIO_RTOL = 1e-9

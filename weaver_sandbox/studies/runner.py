@@ -146,10 +146,10 @@ def servo_scales(scenario: Scenario, rng: np.random.Generator, n: int) -> tuple[
 
 
 def scaled_servo_parameters(spec, kt_scale: float, resistance_scale: float):
-    """The identified parameters (:func:`weaver_sandbox.core.servo_params.servo_parameters`) of one unit
+    """The identified parameters (:func:`weaver_sandbox.core.dynamixel.identified.servo_parameters`) of one unit
     of ``spec``'s type whose torque constant is ``kt_scale`` and winding resistance
     ``resistance_scale`` times the identified ones."""
-    from weaver_sandbox.core.servo_params import servo_parameters
+    from weaver_sandbox.core.dynamixel.identified import servo_parameters
 
     p = servo_parameters(spec)
     if kt_scale == 1.0 and resistance_scale == 1.0:
@@ -163,7 +163,7 @@ def servo_units(specs, kt_scale: np.ndarray, resistance_scale: np.ndarray, uncer
     """The servo-spread hook: ``ServoBank`` construction arguments for units whose torque constant and
     winding resistance are the identified ones times the per-servo scales ((n,) each), and whose
     uncertain parameters are scaled by ``uncertainty`` (``sim.uncertainty``, default none)."""
-    from weaver_sandbox.core.servo_params import scaled_parameters
+    from weaver_sandbox.core.dynamixel.identified import scaled_parameters
 
     factors = uncertainty.servo_scales() if uncertainty is not None else {}
     params = [scaled_parameters(scaled_servo_parameters(s, float(a), float(b)), **factors)

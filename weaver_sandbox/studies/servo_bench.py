@@ -15,19 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from weaver_sandbox.core.robot import MX64, MX106, ServoSpec
+from weaver_sandbox.core import paper
+from weaver_sandbox.core.dynamixel.datasheet import CONTINUOUS_FRACTION, DATASHEET, MX64, MX106, ServoSpec
 from weaver_sandbox.sim.servo_firmware import OVERHEATING_ERROR, OVERLOAD_ERROR, FirmwareSettings
 from weaver_sandbox.sim.servo_model import ServoBank
 
 SERVOS: tuple[ServoSpec, ...] = (MX64, MX106)
 RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
-#: Datasheet rows (ROBOTIS e-manual MX-64(2.0) / MX-106(2.0)): V -> (stall Nm, stall A, no-load rpm).
-DATASHEET: dict[str, dict[float, tuple[float, float, float]]] = {
-    "MX-64": {11.1: (5.5, 3.9, 58.0), 12.0: (6.0, 4.1, 63.0), 14.8: (7.3, 5.2, 78.0)},
-    "MX-106": {11.1: (8.0, 4.8, 41.0), 12.0: (8.4, 5.2, 45.0), 14.8: (10.0, 6.3, 55.0)},
-}
-#: ROBOTIS: "stable motions are possible with robots designed for loads with 1/5 or less of the stall torque".
-CONTINUOUS_FRACTION = 0.2
 #: A firmware without the overload bit in Shutdown (the torque-speed sweep holds full duty for a second).
 NO_OVERLOAD = FirmwareSettings(shutdown=OVERHEATING_ERROR)
 
@@ -69,7 +63,7 @@ class TorqueSpeed:
 def torque_speed(spec: ServoSpec, supply_voltage_v: float, n_points: int = 41, t_end_s: float = 1.0,
                  dt_s: float = 1e-3, link_inertia_kg_m2: float = 1e-3) -> TorqueSpeed:
     """Goal far ahead (duty at its limit) against constant loads from 0 to 1.8 x the datasheet stall."""
-    loads = np.linspace(0.0, 1.8 * DATASHEET[spec.model][14.8][0], n_points)
+    loads = np.linspace(0.0, 1.8 * DATASHEET[spec.model][paper.SUPPLY_VOLTAGE_V][0], n_points)
     bank = ServoBank([spec] * n_points, supply_voltage_v=supply_voltage_v, firmware=NO_OVERLOAD)
     speeds = []
 
@@ -96,7 +90,7 @@ class Hysteresis:
 def hysteresis(spec: ServoSpec, load_fraction: float = 0.4, amplitude_rad: float = 1.2, period_s: float = 5.0,
                cycles: float = 2.0, dt_s: float = 1e-3, link_inertia_kg_m2: float = 0.01) -> Hysteresis:
     """Goal = A sin(2 pi t / T) against gravity m g l sin q with m g l = fraction x datasheet stall."""
-    mgl = load_fraction * DATASHEET[spec.model][14.8][0]
+    mgl = load_fraction * DATASHEET[spec.model][paper.SUPPLY_VOLTAGE_V][0]
     bank = ServoBank([spec])
     rows: list[tuple[float, float, float, float]] = []
     dt = dt_s
@@ -134,7 +128,7 @@ def endurance(spec: ServoSpec, fractions=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0
     The large inertia only slows the (irrelevant) transient so that 20 ms steps stay stable over
     half an hour of heating.
     """
-    loads = np.asarray(fractions) * DATASHEET[spec.model][14.8][0]
+    loads = np.asarray(fractions) * DATASHEET[spec.model][paper.SUPPLY_VOLTAGE_V][0]
     bank = ServoBank([spec] * loads.size)
     peak = np.full(loads.size, bank.thermal.ambient_c)
 
@@ -213,7 +207,7 @@ def plot_endurance(results: list[Endurance], path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(8, 5))
     for e, marker in zip(results, ("o", "s"), strict=True):
-        stall = DATASHEET[e.model][14.8][0]
+        stall = DATASHEET[e.model][paper.SUPPLY_VOLTAGE_V][0]
         t = np.where(np.isnan(e.shutdown_s), e.t_end_s, e.shutdown_s)
         label = f"{e.model}: holding (overheating if unmarked)"
         line = ax.semilogy(e.load_nm / stall, t, marker + "-", label=label)[0]
@@ -235,7 +229,7 @@ def run_bench(out_dir: Path, endurance_s: float = 1800.0, progress: Callable[[st
     """All three experiments for both servo types; PNGs into ``out_dir``; returns the key numbers."""
     out_dir.mkdir(parents=True, exist_ok=True)
     progress("torque-speed curves")
-    curves = [torque_speed(s, v) for s in SERVOS for v in (12.0, 14.8)]
+    curves = [torque_speed(s, v) for s in SERVOS for v in (12.0, paper.SUPPLY_VOLTAGE_V)]
     plot_torque_speed(curves, out_dir / "servo_torque_speed.png")
     progress("current-torque hysteresis")
     loops = [hysteresis(s) for s in SERVOS]

@@ -26,17 +26,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from weaver_sandbox.core.dynamixel import units
+from weaver_sandbox.core.dynamixel.identified import IDENTIFIED
 from weaver_sandbox.core.kinematics import jacobian, nominal_stance_q
 from weaver_sandbox.core.robot import WEAVER, WeaverParams
-from weaver_sandbox.core.servo_params import IDENTIFIED
 
-#: Present Current unit, A (ROBOTIS e-manual, MX-64(2.0) / MX-106(2.0) control table, address 126).
-CURRENT_UNIT_A = 3.36e-3
+#: Present Current unit, A (the facts: :mod:`weaver_sandbox.core.dynamixel.units`).
+CURRENT_UNIT_A = units.CURRENT_UNIT_A
 #: Position P gain, firmware default of the MX (2.0) series (e-manual, address 84); K_P = P / 128.
-DEFAULT_P_GAIN = 850.0
-#: Encoder ticks per radian (4096 per revolution) and the PWM value of 100 % duty (e-manual).
-_TICKS_PER_RAD = 4096 / (2.0 * math.pi)
-_PWM_FULL_SCALE = 885.0
+DEFAULT_P_GAIN = units.DEFAULT_POSITION_P_GAIN
+_TICKS_PER_RAD = units.TICKS_PER_RAD
+_PWM_FULL_SCALE = units.PWM_FULL_SCALE
 #: ASSUMPTION: whole control ticks between the servo's current sample and its use (bus sample-and-hold).
 DEFAULT_READ_DELAY_TICKS = 1
 
@@ -64,7 +64,7 @@ class GearboxFriction:
 
 
 def _from_identified(model: str) -> GearboxFriction:
-    """The at-rest terms of the identified friction the simulation uses (:mod:`weaver_sandbox.core.servo_params`)."""
+    """The at-rest terms of the identified friction the simulation uses (:mod:`~.dynamixel.identified`)."""
     f = IDENTIFIED[model].friction
     return GearboxFriction(f.base_nm, f.stribeck_nm, f.load_motor, f.load_external, f.load_motor_stribeck,
                            f.load_external_stribeck)

@@ -16,12 +16,15 @@ import tty
 
 import numpy as np
 
+from weaver_sandbox.core import paper
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.emulator.chain import ServoBus, _ActiveFault, _Reply
 from weaver_sandbox.hardware.emulator.faults import Fault
 from weaver_sandbox.hardware.emulator.plant import FirstOrderPlant, Plant
 from weaver_sandbox.hardware.emulator.servo import EmulatedServo, GoalWrite, ServoSetup, ServoSnapshot
 
+#: Largest read from the pseudo-terminal at once, bytes.
+READ_CHUNK_BYTES = 4096
 #: The bus advances its servos at least this often (s), also without traffic (bus watchdog).
 IDLE_ADVANCE_S = 0.01
 
@@ -35,7 +38,7 @@ class ServoBusEmulator:
     snapshots while a client talks to the bus.
     """
 
-    def __init__(self, servos: list[ServoSetup], supply_v: float = 14.8, seed: int = 0,
+    def __init__(self, servos: list[ServoSetup], supply_v: float = paper.SUPPLY_VOLTAGE_V, seed: int = 0,
                  plant: Plant | None = None) -> None:
         ids = [s.dxl_id for s in servos]
         if len(set(ids)) != len(ids) or not all(0 <= i <= pr.MAX_ID for i in ids):
@@ -145,7 +148,7 @@ class ServoBusEmulator:
 
     def _read_master(self) -> bytes:
         try:
-            return os.read(self._master, 4096)
+            return os.read(self._master, READ_CHUNK_BYTES)
         except (BlockingIOError, OSError):
             return b""
 

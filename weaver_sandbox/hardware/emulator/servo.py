@@ -18,19 +18,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from weaver_sandbox.core.robot import ServoSpec
+from weaver_sandbox.core.dynamixel import units
+from weaver_sandbox.core.dynamixel.datasheet import ServoSpec
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.emulator.faults import FaultKind
 from weaver_sandbox.hardware.protocol import Addr, HardwareError, StatusError
 
-DEFAULT_P_GAIN = 850
+DEFAULT_P_GAIN = int(units.DEFAULT_POSITION_P_GAIN)
 AMBIENT_C = 30.0
 THERMAL_TAU_S = 300.0
 #: Steady-state temperature rise per watt of copper loss (K/W).
 THERMAL_RESISTANCE_K_PER_W = 2.0
 OVERLOAD_AFTER_S = 2.0
 TABLE_SIZE = 256
-RAD_S_PER_VELOCITY_UNIT = 0.229 * 2.0 * math.pi / 60.0
+RAD_S_PER_VELOCITY_UNIT = units.VELOCITY_UNIT_RAD_S
 FIRMWARE_VERSION = 46
 
 

@@ -16,10 +16,10 @@ from weaver_sandbox.config.scenario import Scenario
 from weaver_sandbox.core.analysis.second_order import second_order_settling_time
 from weaver_sandbox.core.controllers.impedance import ImpedanceParams
 from weaver_sandbox.core.controllers.params import parse_params
+from weaver_sandbox.core.dynamixel.identified import FrictionParams
 from weaver_sandbox.core.impedance_model import ImpedanceModel
 from weaver_sandbox.core.kinematics import feet_in_body
 from weaver_sandbox.core.robot import GRAVITY_M_S2, N_LEGS, WEAVER, WeaverParams
-from weaver_sandbox.core.servo_params import FrictionParams
 from weaver_sandbox.core.termination import COMPLETED, TerminationMonitor
 from weaver_sandbox.studies.runner import build_scenario_controller, build_simulation, random_streams, termination_rules
 
@@ -58,7 +58,7 @@ def auto_times(imp: ImpedanceModel) -> tuple[float, float]:
 class GearboxState:
     """The servo bank's gearbox friction at the load tick, per joint (30,) in the bank's joint order.
 
-    ``friction`` is the bank's own :class:`~weaver_sandbox.core.servo_params.FrictionParams` per joint;
+    ``friction`` is the bank's own :class:`~weaver_sandbox.core.dynamixel.identified.FrictionParams` per joint;
     ``motor_torque_nm`` (k_t I), ``output_torque_nm`` (motor + friction) and ``presliding_rad`` (the
     friction state z) are the bank's state when the payload lands, so a model can start where the sim is.
     """

@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies import experiments as ex
 from weaver_sandbox.studies.converge.grid import REFERENCE, Case, Setting, spec_tag
@@ -151,7 +152,7 @@ def wall_s(records, setting: Setting, study_cases: Sequence[Case]) -> float:
 
 def _cost(s: Mapping) -> tuple[float, float]:
     keys = s["keys"]
-    return keys.get("physics_rate_hz", 1140.0), keys.get("solver_iterations", 50)
+    return keys.get("physics_rate_hz", REFERENCE_PHYSICS_RATE_HZ), keys.get("solver_iterations", 50)
 
 
 def choose_fast(rows: Sequence[Mapping]) -> dict | None:

@@ -8,10 +8,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 from weaver_sandbox.studies.converge.grid import REFERENCE
 
 #: The reference's value on each swept axis, and the axis label.
-AXES = {"physics_rate_hz": (1140.0, "physics rate (Hz); control stays 38 Hz"),
+AXES = {"physics_rate_hz": (REFERENCE_PHYSICS_RATE_HZ, "physics rate (Hz); control stays 38 Hz"),
         "solver_iterations": (50.0, "Bullet solver iterations"),
         "contact_erp": (0.08, "Bullet contactERP"),
         "global_cfm": (0.0, "Bullet globalCFM")}

@@ -14,11 +14,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION
 
 REFERENCE = "reference"
-CONTROL_RATE_HZ = 38.0
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ def _combo(hz: float, n: int) -> Setting:
 def settings(quick: bool = False) -> list[Setting]:
     """The grid, the reference first: rate 570 / 380 / 228 Hz, 10 solver iterations, contactERP 0.04,
     globalCFM 1e-4, one axis at a time. Quick: the rate and iteration axes at one point each."""
-    ref = Setting(REFERENCE, REFERENCE, 1140.0)
+    ref = Setting(REFERENCE, REFERENCE, REFERENCE_PHYSICS_RATE_HZ)
     if quick:
         return [ref, _rate(380.0), _iters(20), _combo(380.0, 20)]
     return [ref, *(_rate(hz) for hz in (570.0, 380.0, 228.0)), _iters(10),

@@ -1,4 +1,6 @@
-"""Physical parameters of the MX-64 / MX-106 servo model, all referred to the output shaft.
+"""THE identified parameter set of each servo type (MX-64, MX-106), all referred to the output shaft.
+
+The one set the URDF (armature), the servo model, the hardware emulator and the adapter read.
 
 Motor and friction: Rhoban's identification ("Extended Friction Models for the Physics Simulation of
 Servo Actuators", Duclusaud et al., arXiv 2410.08650; parameter files params/mx64/m6.json and
@@ -10,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 
-from weaver_sandbox.core.robot import ServoSpec
+from weaver_sandbox.core.dynamixel.datasheet import ServoSpec
 
 #: Temperature coefficient of copper resistance, 1/K (annealed copper near 20 C).
 ALPHA_CU_PER_K = 0.00393
