@@ -39,7 +39,7 @@
     <inertial>
       <origin xyz="0 0 0.0610491803279" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.00609842893488" ixy="0" ixz="0" iyy="0.00609205444488" iyz="0" izz="0.01200484351"/>
+      <inertia ixx="0.00625642893488" ixy="0" ixz="0" iyy="0.00625005444488" iyz="0" izz="0.01232084351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.03325" rpy="0 0 0"/>
@@ -66,7 +66,7 @@
     <inertial>
       <origin xyz="0 0 0.0569180327869" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.013418357398" ixy="0" ixz="0" iyy="0.013411982908" iyz="0" izz="0.02665484351"/>
+      <inertia ixx="0.013127357398" ixy="0" ixz="0" iyy="0.013120982908" iyz="0" izz="0.02607284351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.031" rpy="0 0 0"/>
@@ -93,7 +93,7 @@
     <inertial>
       <origin xyz="0.0921081081081 0 0" rpy="0 0 0"/>
       <mass value="0.185"/>
-      <inertia ixx="0.0133427167" ixy="0" ixz="0" iyy="0.0135144414503" iyz="0" izz="0.0268137106503"/>
+      <inertia ixx="0.0130517167" ixy="0" ixz="0" iyy="0.0132234414503" iyz="0" izz="0.0262317106503"/>
     </inertial>
     <visual>
       <origin xyz="0.05325 0 0" rpy="0 1.57079632679 0"/>
@@ -120,7 +120,7 @@
     <inertial>
       <origin xyz="0.0779428571429 0 0" rpy="0 0 0"/>
       <mass value="0.175"/>
-      <inertia ixx="0.0060165917" ixy="0" ixz="0" iyy="0.0061237126244" iyz="0" izz="0.0120979818244"/>
+      <inertia ixx="0.0061745917" ixy="0" ixz="0" iyy="0.0062817126244" iyz="0" izz="0.0124139818244"/>
     </inertial>
     <visual>
       <origin xyz="0.044 0 0" rpy="0 1.57079632679 0"/>
@@ -147,7 +147,7 @@
     <inertial>
       <origin xyz="0.0675 0 0" rpy="0 0 0"/>
       <mass value="0.03"/>
-      <inertia ixx="0.00597596" ixy="0" ixz="0" iyy="0.0060210425" iyz="0" izz="0.0119960425"/>
+      <inertia ixx="0.00613396" ixy="0" ixz="0" iyy="0.0061790425" iyz="0" izz="0.0123120425"/>
     </inertial>
     <visual>
       <origin xyz="0.0575 0 0" rpy="0 1.57079632679 0"/>
@@ -200,7 +200,7 @@
     <inertial>
       <origin xyz="0 0 0.0610491803279" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.00609842893488" ixy="0" ixz="0" iyy="0.00609205444488" iyz="0" izz="0.01200484351"/>
+      <inertia ixx="0.00625642893488" ixy="0" ixz="0" iyy="0.00625005444488" iyz="0" izz="0.01232084351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.03325" rpy="0 0 0"/>
@@ -227,7 +227,7 @@
     <inertial>
       <origin xyz="0 0 0.0569180327869" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.013418357398" ixy="0" ixz="0" iyy="0.013411982908" iyz="0" izz="0.02665484351"/>
+      <inertia ixx="0.013127357398" ixy="0" ixz="0" iyy="0.013120982908" iyz="0" izz="0.02607284351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.031" rpy="0 0 0"/>
@@ -254,7 +254,7 @@
     <inertial>
       <origin xyz="0.0921081081081 0 0" rpy="0 0 0"/>
       <mass value="0.185"/>
-      <inertia ixx="0.0133427167" ixy="0" ixz="0" iyy="0.0135144414503" iyz="0" izz="0.0268137106503"/>
+      <inertia ixx="0.0130517167" ixy="0" ixz="0" iyy="0.0132234414503" iyz="0" izz="0.0262317106503"/>
     </inertial>
     <visual>
       <origin xyz="0.05325 0 0" rpy="0 1.57079632679 0"/>
@@ -281,7 +281,7 @@
     <inertial>
       <origin xyz="0.0779428571429 0 0" rpy="0 0 0"/>
       <mass value="0.175"/>
-      <inertia ixx="0.0060165917" ixy="0" ixz="0" iyy="0.0061237126244" iyz="0" izz="0.0120979818244"/>
+      <inertia ixx="0.0061745917" ixy="0" ixz="0" iyy="0.0062817126244" iyz="0" izz="0.0124139818244"/>
     </inertial>
     <visual>
       <origin xyz="0.044 0 0" rpy="0 1.57079632679 0"/>
@@ -308,7 +308,7 @@
     <inertial>
       <origin xyz="0.0675 0 0" rpy="0 0 0"/>
       <mass value="0.03"/>
-      <inertia ixx="0.00597596" ixy="0" ixz="0" iyy="0.0060210425" iyz="0" izz="0.0119960425"/>
+      <inertia ixx="0.00613396" ixy="0" ixz="0" iyy="0.0061790425" iyz="0" izz="0.0123120425"/>
     </inertial>
     <visual>
       <origin xyz="0.0575 0 0" rpy="0 1.57079632679 0"/>
@@ -361,7 +361,7 @@
     <inertial>
       <origin xyz="0 0 0.0610491803279" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.00609842893488" ixy="0" ixz="0" iyy="0.00609205444488" iyz="0" izz="0.01200484351"/>
+      <inertia ixx="0.00625642893488" ixy="0" ixz="0" iyy="0.00625005444488" iyz="0" izz="0.01232084351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.03325" rpy="0 0 0"/>
@@ -388,7 +388,7 @@
     <inertial>
       <origin xyz="0 0 0.0569180327869" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.013418357398" ixy="0" ixz="0" iyy="0.013411982908" iyz="0" izz="0.02665484351"/>
+      <inertia ixx="0.013127357398" ixy="0" ixz="0" iyy="0.013120982908" iyz="0" izz="0.02607284351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.031" rpy="0 0 0"/>
@@ -415,7 +415,7 @@
     <inertial>
       <origin xyz="0.0921081081081 0 0" rpy="0 0 0"/>
       <mass value="0.185"/>
-      <inertia ixx="0.0133427167" ixy="0" ixz="0" iyy="0.0135144414503" iyz="0" izz="0.0268137106503"/>
+      <inertia ixx="0.0130517167" ixy="0" ixz="0" iyy="0.0132234414503" iyz="0" izz="0.0262317106503"/>
     </inertial>
     <visual>
       <origin xyz="0.05325 0 0" rpy="0 1.57079632679 0"/>
@@ -442,7 +442,7 @@
     <inertial>
       <origin xyz="0.0779428571429 0 0" rpy="0 0 0"/>
       <mass value="0.175"/>
-      <inertia ixx="0.0060165917" ixy="0" ixz="0" iyy="0.0061237126244" iyz="0" izz="0.0120979818244"/>
+      <inertia ixx="0.0061745917" ixy="0" ixz="0" iyy="0.0062817126244" iyz="0" izz="0.0124139818244"/>
     </inertial>
     <visual>
       <origin xyz="0.044 0 0" rpy="0 1.57079632679 0"/>
@@ -469,7 +469,7 @@
     <inertial>
       <origin xyz="0.0675 0 0" rpy="0 0 0"/>
       <mass value="0.03"/>
-      <inertia ixx="0.00597596" ixy="0" ixz="0" iyy="0.0060210425" iyz="0" izz="0.0119960425"/>
+      <inertia ixx="0.00613396" ixy="0" ixz="0" iyy="0.0061790425" iyz="0" izz="0.0123120425"/>
     </inertial>
     <visual>
       <origin xyz="0.0575 0 0" rpy="0 1.57079632679 0"/>
@@ -522,7 +522,7 @@
     <inertial>
       <origin xyz="0 0 0.0610491803279" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.00609842893488" ixy="0" ixz="0" iyy="0.00609205444488" iyz="0" izz="0.01200484351"/>
+      <inertia ixx="0.00625642893488" ixy="0" ixz="0" iyy="0.00625005444488" iyz="0" izz="0.01232084351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.03325" rpy="0 0 0"/>
@@ -549,7 +549,7 @@
     <inertial>
       <origin xyz="0 0 0.0569180327869" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.013418357398" ixy="0" ixz="0" iyy="0.013411982908" iyz="0" izz="0.02665484351"/>
+      <inertia ixx="0.013127357398" ixy="0" ixz="0" iyy="0.013120982908" iyz="0" izz="0.02607284351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.031" rpy="0 0 0"/>
@@ -576,7 +576,7 @@
     <inertial>
       <origin xyz="0.0921081081081 0 0" rpy="0 0 0"/>
       <mass value="0.185"/>
-      <inertia ixx="0.0133427167" ixy="0" ixz="0" iyy="0.0135144414503" iyz="0" izz="0.0268137106503"/>
+      <inertia ixx="0.0130517167" ixy="0" ixz="0" iyy="0.0132234414503" iyz="0" izz="0.0262317106503"/>
     </inertial>
     <visual>
       <origin xyz="0.05325 0 0" rpy="0 1.57079632679 0"/>
@@ -603,7 +603,7 @@
     <inertial>
       <origin xyz="0.0779428571429 0 0" rpy="0 0 0"/>
       <mass value="0.175"/>
-      <inertia ixx="0.0060165917" ixy="0" ixz="0" iyy="0.0061237126244" iyz="0" izz="0.0120979818244"/>
+      <inertia ixx="0.0061745917" ixy="0" ixz="0" iyy="0.0062817126244" iyz="0" izz="0.0124139818244"/>
     </inertial>
     <visual>
       <origin xyz="0.044 0 0" rpy="0 1.57079632679 0"/>
@@ -630,7 +630,7 @@
     <inertial>
       <origin xyz="0.0675 0 0" rpy="0 0 0"/>
       <mass value="0.03"/>
-      <inertia ixx="0.00597596" ixy="0" ixz="0" iyy="0.0060210425" iyz="0" izz="0.0119960425"/>
+      <inertia ixx="0.00613396" ixy="0" ixz="0" iyy="0.0061790425" iyz="0" izz="0.0123120425"/>
     </inertial>
     <visual>
       <origin xyz="0.0575 0 0" rpy="0 1.57079632679 0"/>
@@ -683,7 +683,7 @@
     <inertial>
       <origin xyz="0 0 0.0610491803279" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.00609842893488" ixy="0" ixz="0" iyy="0.00609205444488" iyz="0" izz="0.01200484351"/>
+      <inertia ixx="0.00625642893488" ixy="0" ixz="0" iyy="0.00625005444488" iyz="0" izz="0.01232084351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.03325" rpy="0 0 0"/>
@@ -710,7 +710,7 @@
     <inertial>
       <origin xyz="0 0 0.0569180327869" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.013418357398" ixy="0" ixz="0" iyy="0.013411982908" iyz="0" izz="0.02665484351"/>
+      <inertia ixx="0.013127357398" ixy="0" ixz="0" iyy="0.013120982908" iyz="0" izz="0.02607284351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.031" rpy="0 0 0"/>
@@ -737,7 +737,7 @@
     <inertial>
       <origin xyz="0.0921081081081 0 0" rpy="0 0 0"/>
       <mass value="0.185"/>
-      <inertia ixx="0.0133427167" ixy="0" ixz="0" iyy="0.0135144414503" iyz="0" izz="0.0268137106503"/>
+      <inertia ixx="0.0130517167" ixy="0" ixz="0" iyy="0.0132234414503" iyz="0" izz="0.0262317106503"/>
     </inertial>
     <visual>
       <origin xyz="0.05325 0 0" rpy="0 1.57079632679 0"/>
@@ -764,7 +764,7 @@
     <inertial>
       <origin xyz="0.0779428571429 0 0" rpy="0 0 0"/>
       <mass value="0.175"/>
-      <inertia ixx="0.0060165917" ixy="0" ixz="0" iyy="0.0061237126244" iyz="0" izz="0.0120979818244"/>
+      <inertia ixx="0.0061745917" ixy="0" ixz="0" iyy="0.0062817126244" iyz="0" izz="0.0124139818244"/>
     </inertial>
     <visual>
       <origin xyz="0.044 0 0" rpy="0 1.57079632679 0"/>
@@ -791,7 +791,7 @@
     <inertial>
       <origin xyz="0.0675 0 0" rpy="0 0 0"/>
       <mass value="0.03"/>
-      <inertia ixx="0.00597596" ixy="0" ixz="0" iyy="0.0060210425" iyz="0" izz="0.0119960425"/>
+      <inertia ixx="0.00613396" ixy="0" ixz="0" iyy="0.0061790425" iyz="0" izz="0.0123120425"/>
     </inertial>
     <visual>
       <origin xyz="0.0575 0 0" rpy="0 1.57079632679 0"/>
@@ -844,7 +844,7 @@
     <inertial>
       <origin xyz="0 0 0.0610491803279" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.00609842893488" ixy="0" ixz="0" iyy="0.00609205444488" iyz="0" izz="0.01200484351"/>
+      <inertia ixx="0.00625642893488" ixy="0" ixz="0" iyy="0.00625005444488" iyz="0" izz="0.01232084351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.03325" rpy="0 0 0"/>
@@ -871,7 +871,7 @@
     <inertial>
       <origin xyz="0 0 0.0569180327869" rpy="0 0 0"/>
       <mass value="0.183"/>
-      <inertia ixx="0.013418357398" ixy="0" ixz="0" iyy="0.013411982908" iyz="0" izz="0.02665484351"/>
+      <inertia ixx="0.013127357398" ixy="0" ixz="0" iyy="0.013120982908" iyz="0" izz="0.02607284351"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.031" rpy="0 0 0"/>
@@ -898,7 +898,7 @@
     <inertial>
       <origin xyz="0.0921081081081 0 0" rpy="0 0 0"/>
       <mass value="0.185"/>
-      <inertia ixx="0.0133427167" ixy="0" ixz="0" iyy="0.0135144414503" iyz="0" izz="0.0268137106503"/>
+      <inertia ixx="0.0130517167" ixy="0" ixz="0" iyy="0.0132234414503" iyz="0" izz="0.0262317106503"/>
     </inertial>
     <visual>
       <origin xyz="0.05325 0 0" rpy="0 1.57079632679 0"/>
@@ -925,7 +925,7 @@
     <inertial>
       <origin xyz="0.0779428571429 0 0" rpy="0 0 0"/>
       <mass value="0.175"/>
-      <inertia ixx="0.0060165917" ixy="0" ixz="0" iyy="0.0061237126244" iyz="0" izz="0.0120979818244"/>
+      <inertia ixx="0.0061745917" ixy="0" ixz="0" iyy="0.0062817126244" iyz="0" izz="0.0124139818244"/>
     </inertial>
     <visual>
       <origin xyz="0.044 0 0" rpy="0 1.57079632679 0"/>
@@ -952,7 +952,7 @@
     <inertial>
       <origin xyz="0.0675 0 0" rpy="0 0 0"/>
       <mass value="0.03"/>
-      <inertia ixx="0.00597596" ixy="0" ixz="0" iyy="0.0060210425" iyz="0" izz="0.0119960425"/>
+      <inertia ixx="0.00613396" ixy="0" ixz="0" iyy="0.0061790425" iyz="0" izz="0.0123120425"/>
     </inertial>
     <visual>
       <origin xyz="0.0575 0 0" rpy="0 1.57079632679 0"/>

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 from weaver_sandbox.core import paper
+from weaver_sandbox.core.dynamixel.identified import ServoParameters, servo_parameters
 
 #: Datasheet rows: servo type -> supply voltage (V) -> (stall torque Nm, stall current A, no-load speed rpm).
 DATASHEET: dict[str, dict[float, tuple[float, float, float]]] = {
@@ -25,9 +26,10 @@ CONTINUOUS_FRACTION = 0.2
 class ServoSpec:
     """One Dynamixel servo type at the paper's 14.8 V supply.
 
-    Datasheet values (ROBOTIS e-manual, 2.0 firmware) and one published identification (Rhoban's
-    "bam", model m1) of torque constant, winding resistance, reflected rotor inertia (armature) and
-    friction, all referred to the output shaft.
+    Datasheet values (ROBOTIS e-manual, 2.0 firmware). The motor constants (torque constant, winding
+    resistance, armature) are not datasheet values: they are read from THE identified set of the type
+    (:data:`weaver_sandbox.core.dynamixel.identified.IDENTIFIED`), so the URDF, the servo model and the
+    emulator cannot disagree.
     """
 
     model: str
@@ -38,16 +40,31 @@ class ServoSpec:
     no_load_speed_rad_s: float
     gear_ratio: float
     mass_kg: float
-    kt_nm_per_a: float  #: identified torque constant (bam m1)
-    resistance_ohm: float  #: identified winding resistance (bam m1)
-    armature_kg_m2: float  #: rotor inertia reflected through the gearbox (bam m1)
-    coulomb_friction_nm: float
-    viscous_friction_nm_s_per_rad: float
     #: The paper's torque calibration gain k_C (table III). Its current signal is not in ampere:
     #: 22.22 / 16.06 = 1.38 matches the stall-torque ratio 10.0 / 7.3 = 1.37, and k_C times 0.45
     #: gives each servo's stall torque, so the paper's signal is a normalised current with stall
     #: near 0.45. Kept for reference; the sandbox works in ampere with :attr:`k_c_nm_per_a`.
     k_c_paper: float
+
+    @property
+    def identified(self) -> ServoParameters:
+        """THE identified parameter set of this servo type (motor, friction, thermal)."""
+        return servo_parameters(self)
+
+    @property
+    def kt_nm_per_a(self) -> float:
+        """Identified torque constant = back-EMF constant at the output shaft, Nm/A."""
+        return self.identified.motor.kt_nm_per_a
+
+    @property
+    def resistance_ohm(self) -> float:
+        """Identified winding resistance at the identification's temperature, ohm."""
+        return self.identified.motor.resistance_ohm
+
+    @property
+    def armature_kg_m2(self) -> float:
+        """Identified rotor inertia reflected through the gearbox, kg m^2."""
+        return self.identified.motor.armature_kg_m2
 
     @property
     def k_c_nm_per_a(self) -> float:
@@ -77,11 +94,6 @@ MX64 = ServoSpec(
     **_at_supply("MX-64"),
     gear_ratio=200.0,
     mass_kg=0.135,
-    kt_nm_per_a=1.622,
-    resistance_ohm=3.949,
-    armature_kg_m2=0.01195,
-    coulomb_friction_nm=0.0904,
-    viscous_friction_nm_s_per_rad=0.0117,
     k_c_paper=paper.K_C_MX64,
 )
 
@@ -91,11 +103,6 @@ MX106 = ServoSpec(
     **_at_supply("MX-106"),
     gear_ratio=225.0,
     mass_kg=0.153,
-    kt_nm_per_a=2.191,
-    resistance_ohm=2.965,
-    armature_kg_m2=0.0266,
-    coulomb_friction_nm=0.1035,
-    viscous_friction_nm_s_per_rad=0.0352,
     k_c_paper=paper.K_C_MX106,
 )
 

@@ -11,8 +11,10 @@ source and uncertainty of every entry: docs/parameters.md.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
+from typing import TYPE_CHECKING
 
-from weaver_sandbox.core.dynamixel.datasheet import ServoSpec
+if TYPE_CHECKING:
+    from weaver_sandbox.core.dynamixel.datasheet import ServoSpec
 
 #: Temperature coefficient of copper resistance, 1/K (annealed copper near 20 C).
 ALPHA_CU_PER_K = 0.00393
