@@ -7,6 +7,7 @@ import dynamixel_sdk as sdk
 import numpy as np
 import pytest
 
+from weaver_sandbox.core.dynamixel.identified import AMBIENT_C
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.bus import BusPort
 from weaver_sandbox.hardware.config import load_hardware_config
@@ -74,13 +75,13 @@ def test_indirect_sync_read_bulk_read_and_sync_write(bus):
     for i in IDS[:3]:
         reader.addParam(i)
     assert reader.txRxPacket() == sdk.COMM_SUCCESS
-    assert reader.getData(12, Addr.INDIRECT_DATA_1, 1) == 30
+    assert reader.getData(12, Addr.INDIRECT_DATA_1, 1) == AMBIENT_C  # present temperature at power-up
     assert reader.getData(12, Addr.INDIRECT_DATA_1 + 1, 2) == pr.rad_to_ticks(0.2, 1, 0)
     bulk = sdk.GroupBulkRead(port, ph)
     bulk.addParam(13, Addr.MODEL_NUMBER, 2)
     bulk.addParam(14, Addr.PRESENT_TEMPERATURE, 1)
     assert bulk.txRxPacket() == sdk.COMM_SUCCESS
-    assert bulk.getData(13, Addr.MODEL_NUMBER, 2) == 321 and bulk.getData(14, Addr.PRESENT_TEMPERATURE, 1) == 30
+    assert bulk.getData(13, Addr.MODEL_NUMBER, 2) == 321 and bulk.getData(14, Addr.PRESENT_TEMPERATURE, 1) == AMBIENT_C
     writer = sdk.GroupSyncWrite(port, ph, Addr.GOAL_POSITION, 4)
     for i in IDS:
         writer.addParam(i, list(pr.le_bytes(2100, 4)))

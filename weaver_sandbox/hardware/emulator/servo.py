@@ -20,12 +20,12 @@ from dataclasses import dataclass
 
 from weaver_sandbox.core.dynamixel import units
 from weaver_sandbox.core.dynamixel.datasheet import ServoSpec
+from weaver_sandbox.core.dynamixel.identified import AMBIENT_C
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.emulator.faults import FaultKind
 from weaver_sandbox.hardware.protocol import Addr, HardwareError, StatusError
 
 DEFAULT_P_GAIN = int(units.DEFAULT_POSITION_P_GAIN)
-AMBIENT_C = 30.0
 THERMAL_TAU_S = 300.0
 #: Steady-state temperature rise per watt of copper loss (K/W).
 THERMAL_RESISTANCE_K_PER_W = 2.0
