@@ -87,15 +87,17 @@ class LazyGroup(click.Group):
         sys.exit(status if isinstance(status, int) else 0)  # an int is an Exit's code (click's own convention)
 
     def invoke(self, ctx: click.Context):
-        """Run the command: Ctrl-C exits 130, SIGTERM 143; a results folder refused at the end is exit 2."""
+        """Run the command: Ctrl-C exits 130, SIGTERM 143; bad input (:class:`~weaver_sandbox.core.errors.
+        InputError`, raised anywhere) is one line and exit 2 -- the one place that turns it so. Any other
+        exception is a bug and leaves as one (a traceback, exit 1)."""
         from weaver_sandbox.cli.common import UserInputError, interrupt_exit_status
 
         with interrupt_exit_status():  # first, so a Ctrl-C while the command loads is handled too
-            from weaver_sandbox.io.outdir import OutDirError
+            from weaver_sandbox.core.errors import InputError
 
             try:
                 return super().invoke(ctx)
-            except OutDirError as exc:
+            except InputError as exc:
                 raise UserInputError(str(exc)) from None
 
     def make_context(self, *args, **kwargs) -> click.Context:

@@ -90,10 +90,7 @@ def resolve_impedance(stiffness, omega0, damping, mass, time_scale):
             raise UserInputError(f"--mass {mass:g} kg gives omega0 = {w0:.4g} 1/s, outside [{lo:g}, {hi:g}] 1/s "
                                  f"(the range of --omega0; with c = {c:g} N/m the mass must be in "
                                  f"[{c / hi**2:.4g}, {c / lo**2:.4g}] kg)")
-    try:
-        return ImpedanceModel.from_natural(c, w0, d, time_scale)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from exc
+    return ImpedanceModel.from_natural(c, w0, d, time_scale)
 
 
 def _png_bytes(fig) -> bytes:
@@ -165,13 +162,14 @@ def plugin_models(controller: str, items) -> list:
     from weaver_sandbox.core.controllers import registry
     from weaver_sandbox.core.controllers.params import parse_params
 
+    cls = registry.load(controller)
+    if cls.kind != "leg":
+        raise UserInputError(f"controller plug-in {controller!r} is a {cls.kind} plug-in, not a leg plug-in")
+    given = _parse_params(items)
     try:
-        cls = registry.load(controller)
-        if cls.kind != "leg":
-            raise ValueError(f"controller plug-in {controller!r} is a {cls.kind} plug-in, not a leg plug-in")
-        p = parse_params(cls.Params, _parse_params(items), owner=f"controller plug-in {controller!r}")
-    except (ValueError, ImportError) as exc:
-        raise UserInputError(str(exc)) from None
+        p = parse_params(cls.Params, given, owner=f"controller plug-in {controller!r}")
+    except ValueError as exc:  # argued: a Params check refusing a --param value is bad input by definition
+        raise UserInputError(f"--param: {exc}") from None
     if hasattr(p, "reachable_stiffness_n_per_m"):
         return [p.model(float(c)) for c in p.reachable_stiffness_n_per_m()]
     if hasattr(p, "model"):
@@ -186,10 +184,7 @@ def analyse_schedule(models, rate, chain, stage):
     from weaver_sandbox.io.results import atomic_write_text
 
     points = schedule.schedule_points(models, rate, chain)
-    try:
-        schedule.check_schedule(points)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from None
+    schedule.check_schedule(points)
     atomic_write_text(stage / "schedule.csv", schedule.schedule_csv(points))
     _save_fig(schedule.schedule_figure(points, models), stage / "schedule.png")
     worst = min(range(len(points)), key=lambda i: points[i].gain_margin)
@@ -305,12 +300,9 @@ def bridge(force_n, time_scale, stiffness, omega0, damping, t0_s, window_s, tol,
         if value is not None:
             overrides.append(f"controller.leg_params.{key}={value!r}")
     sc = load_scenario_or_exit(scenario or bench.BENCH_SCENARIO, overrides)
-    try:
-        params = bench.bench_params(sc)
-        _check_bench_times(params, t0_s, window_s)
-        rec = bench.run_bench(sc, force, t0_s, window_s)
-    except ValueError as exc:
-        raise UserInputError(f"{scenario or bench.BENCH_SCENARIO}: {exc}") from None
+    params = bench.bench_params(sc)
+    _check_bench_times(params, t0_s, window_s)
+    rec = bench.run_bench(sc, force, t0_s, window_s)
     report = compare.compare(rec, params, tol)
     cols = response.series_columns(rec)
     lines = [",".join(cols)] + [",".join(repr(float(v)) for v in row) for row in zip(*cols.values(), strict=True)]

@@ -97,11 +97,12 @@ def _check_samples(models, rate: float) -> None:
 
 def _check_bench_times(params, t0_s, window_s) -> None:
     """Refuse an impedance so slow that the automatic t0 or window (from its settling time) exceeds the caps."""
+    from weaver_sandbox.core.errors import InputError
     from weaver_sandbox.studies.bridge import bench
 
     try:
         model = params.model()
-    except (ValueError, ArithmeticError) as exc:
+    except (InputError, ArithmeticError) as exc:  # the scenario's values refused, or overflowing: named here
         raise UserInputError(f"the bench's impedance: {exc}") from None
     auto_t0, auto_window = bench.auto_times(model)
     for option, given, auto, cap in (("--t0", t0_s, auto_t0, MAX_T0_S), ("--window", window_s, auto_window,

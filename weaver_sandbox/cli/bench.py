@@ -7,7 +7,7 @@ import json
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError, load_scenario_or_exit
+from weaver_sandbox.cli.common import load_scenario_or_exit
 
 
 @click.command()
@@ -30,19 +30,11 @@ def bench(scenario_name, seconds, repeats, profiles, sets, as_json):
     from weaver_sandbox.studies import bench as bm
 
     names = list(profiles) or list(bm.PROFILES)
-    overrides = {}
-    for name in names:
-        try:
-            overrides[name] = bm.overrides_for(name)
-        except KeyError as exc:
-            raise UserInputError(f"--profile: {exc.args[0]}") from None
+    overrides = {name: bm.overrides_for(name) for name in names}
     scenarios = {name: load_scenario_or_exit(scenario_name, [*sets, *overrides[name], f"duration_s={seconds}"])
                  for name in names}
     say = (lambda text: None) if as_json else (lambda text: click.echo(f"  {text}", err=True))
-    try:
-        result = bm.bench(scenarios, repeats=repeats, overrides=overrides, progress=say)
-    except ValueError as exc:
-        raise UserInputError(f"{scenario_name}: {exc}") from None
+    result = bm.bench(scenarios, repeats=repeats, overrides=overrides, progress=say)
     if as_json:
         click.echo(json.dumps(result, indent=2))
         return

@@ -22,19 +22,17 @@ workers_option = click.option(
 
 
 class UserInputError(click.ClickException):
-    """Bad input from the user (file, key, value): one line of at most :data:`MAX_ERROR_CHARS`
-    characters (a longer one is shortened in the middle), exit code 2, no traceback."""
+    """Bad input as the command line reports it: one line (:func:`~weaver_sandbox.core.errors.one_line`,
+    at most :data:`~weaver_sandbox.core.errors.MAX_LINE_CHARS` characters), exit code 2, no traceback.
+    Raised by a command for its own options; an :class:`~weaver_sandbox.core.errors.InputError` from
+    below becomes one in :meth:`weaver_sandbox.cli.LazyGroup.invoke`."""
 
     exit_code = 2
 
     def __init__(self, message: str) -> None:
-        from weaver_sandbox.config.loader import clip_middle
+        from weaver_sandbox.core.errors import one_line
 
-        super().__init__(clip_middle(" ".join(str(message).split()), MAX_ERROR_CHARS))
-
-
-#: Longest error line a command prints (a path of thousands of characters is shortened in the middle).
-MAX_ERROR_CHARS = 1000
+        super().__init__(one_line(message))
 
 
 class Terminated(KeyboardInterrupt):
@@ -51,10 +49,7 @@ def checked_out_dir(path, overwrite: bool):
     from weaver_sandbox.io import outdir
 
     _not_empty(path)
-    try:
-        return outdir.check_out_dir(path, overwrite=overwrite, report=_note)
-    except outdir.OutDirError as exc:
-        raise UserInputError(str(exc)) from None
+    return outdir.check_out_dir(path, overwrite=overwrite, report=_note)
 
 
 def checked_sweep_dir(path, sweep_name: str):
@@ -62,10 +57,7 @@ def checked_sweep_dir(path, sweep_name: str):
     from weaver_sandbox.io import outdir
 
     _not_empty(path)
-    try:
-        return outdir.check_sweep_dir(path, sweep_name, report=_note)
-    except outdir.OutDirError as exc:
-        raise UserInputError(str(exc)) from None
+    return outdir.check_sweep_dir(path, sweep_name, report=_note)
 
 
 def _not_empty(path) -> None:
@@ -153,12 +145,9 @@ def interrupt_exit_status():
 def load_scenario_or_exit(name_or_path: str, overrides=()):
     """Load and validate a scenario to run it, its plug-ins built once (:func:`config.scenario.check_build`);
     a bad file or override, or a plug-in failing to build (any exception), becomes one line and exit code 2."""
-    from weaver_sandbox.config.scenario import ScenarioError, check_build, load_scenario
+    from weaver_sandbox.config.scenario import check_build, load_scenario
 
-    try:
-        return check_build(load_scenario(name_or_path, overrides), str(name_or_path))
-    except ScenarioError as exc:
-        raise UserInputError(str(exc)) from None
+    return check_build(load_scenario(name_or_path, overrides), str(name_or_path))
 
 
 @contextlib.contextmanager

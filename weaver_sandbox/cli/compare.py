@@ -52,16 +52,13 @@ def compare(scenarios, runs, controllers, root_seed, duration_s, sets, workers, 
     from weaver_sandbox.studies import batch
     from weaver_sandbox.studies import experiments as ex
 
-    try:
-        check_batch_options(workers, root_seed)
-        batch.check_repeats("--runs", runs)
-        csets = ex.parse_controller_sets(controllers)
-        names = _scenario_names(scenarios)
-        specs = ex.plan_comparison(list(scenarios), csets, runs, root_seed, duration_s, list(sets), names,
-                                   plots=not no_plots)
-        batch.check_specs(specs)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from None
+    check_batch_options(workers, root_seed)
+    batch.check_repeats("--runs", runs)
+    csets = ex.parse_controller_sets(controllers)
+    names = _scenario_names(scenarios)
+    specs = ex.plan_comparison(list(scenarios), csets, runs, root_seed, duration_s, list(sets), names,
+                               plots=not no_plots)
+    batch.check_specs(specs)
     from weaver_sandbox.io.results import staged_directory
 
     click.echo(f"{len(specs)} runs: {len(scenarios)} scenario(s) x {len(csets)} controller set(s) x {runs} run(s); "
@@ -81,10 +78,7 @@ def leg_and_posture(controller: str | None, inclination: bool | None) -> tuple[s
 
     if controller is None:
         return None, inclination
-    try:
-        cs = parse_controller_set(controller)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from None
+    cs = parse_controller_set(controller)
     if cs.inclination and inclination is False:
         raise UserInputError(f"--controller {controller} switches inclination on, --no-inclination off: give one")
     return cs.leg, True if cs.inclination else inclination
@@ -102,15 +96,10 @@ def check_batch_options(workers: int, root_seed: int) -> None:
 
 def _scenario_names(scenarios) -> list[str]:
     """The scenarios' own names (for folders and tables); a bad scenario is one clear error."""
-    from weaver_sandbox.config.scenario import ScenarioError, load_scenario
+    from weaver_sandbox.config.scenario import load_scenario
     from weaver_sandbox.studies.batch import ExperimentInputError
 
-    names = []
-    for s in scenarios:
-        try:
-            names.append(load_scenario(s).name)
-        except ScenarioError as exc:
-            raise ExperimentInputError(str(exc)) from None
+    names = [load_scenario(s).name for s in scenarios]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
         raise ExperimentInputError(f"scenario {sorted(dup)[0]!r} is listed twice")
@@ -122,7 +111,7 @@ def run_with_progress(specs, workers: int, label: str, scheduler: str | None = N
     under a tqdm bar over runs on stderr; a missing Dask extra or an unreachable scheduler is one line."""
     from tqdm import tqdm
 
-    from weaver_sandbox.studies.batch import PoolError, run_many
+    from weaver_sandbox.studies.batch import run_many
 
     finished = 0
     with tqdm(total=len(specs), desc=label, unit="run", disable=None, leave=False) as bar:
@@ -135,10 +124,7 @@ def run_with_progress(specs, workers: int, label: str, scheduler: str | None = N
             bar.set_postfix_str(f"{name}: {record.status}", refresh=False)
             bar.update(1)
 
-        try:
-            return run_many(specs, workers=workers, scheduler=scheduler, on_done=done)
-        except PoolError as exc:
-            raise UserInputError(str(exc)) from None
+        return run_many(specs, workers=workers, scheduler=scheduler, on_done=done)
 
 
 def run_name(record) -> str:
@@ -147,7 +133,7 @@ def run_name(record) -> str:
     tag = record.spec.tag.split(":", 1)[-1] if record.spec.tag else ""
     try:
         tag = f"{float(tag):g} deg"
-    except ValueError:
+    except ValueError:  # not an angle: the tag is shown as it is
         pass
     where = record.scenario_name + (f" {tag}" if tag and tag != record.scenario_name else "")
     return f"{where} / {record.label} run {record.spec.run_index + 1} (seed {record.seed})"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError, out_folder_option, workers_option
+from weaver_sandbox.cli.common import out_folder_option, workers_option
 from weaver_sandbox.cli.compare import check_batch_options, run_with_progress, scheduler_option
 
 
@@ -41,15 +41,12 @@ def converge(quick, reps, root_seed, workers, scheduler, out_dir, max_duration_s
 
     if validate:
         return _validate(root_seed, workers, scheduler, out_dir, max_duration_s)
-    try:
-        check_batch_options(workers, root_seed)
-        batch.check_repeats("--reps", reps, minimum=2, why=" (the spread needs two runs)")
-        _check_duration(max_duration_s)
-        grid, study_cases = study.settings(quick), study.cases(quick)
-        specs = study.plan_study(grid, study_cases, reps=reps, root_seed=root_seed, max_duration_s=max_duration_s)
-        batch.check_specs(specs)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from None
+    check_batch_options(workers, root_seed)
+    batch.check_repeats("--reps", reps, minimum=2, why=" (the spread needs two runs)")
+    _check_duration(max_duration_s)
+    grid, study_cases = study.settings(quick), study.cases(quick)
+    specs = study.plan_study(grid, study_cases, reps=reps, root_seed=root_seed, max_duration_s=max_duration_s)
+    batch.check_specs(specs)
     click.echo(f"convergence study: {len(grid)} settings x {len(study_cases)} cases, {len(specs)} runs", err=True)
     t0 = time.perf_counter()
     config = {"quick": quick, "reps": reps, "root_seed": root_seed, "max_duration_s": max_duration_s,
@@ -90,13 +87,10 @@ def _validate(root_seed, workers, scheduler, out_dir, max_duration_s) -> None:
     from weaver_sandbox.studies.converge import json_ready
     from weaver_sandbox.studies.converge.validate import compare, plan_validation
 
-    try:
-        check_batch_options(workers, root_seed)
-        _check_duration(max_duration_s)
-        specs = plan_validation(root_seed, max_duration_s)
-        batch.check_specs(specs)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from None
+    check_batch_options(workers, root_seed)
+    _check_duration(max_duration_s)
+    specs = plan_validation(root_seed, max_duration_s)
+    batch.check_specs(specs)
     click.echo(f"fast profile validation: {len(specs)} runs (quick reproduction x reference, fast)", err=True)
     t0 = time.perf_counter()
     with staged_directory(out_dir) as stage:

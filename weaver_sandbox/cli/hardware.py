@@ -220,10 +220,7 @@ def _build_controller(name: str, inclination: bool, dt_s: float, forward_mps: fl
     from weaver_sandbox.core.controllers import build_controller
     from weaver_sandbox.core.controllers.stack import ramped_command
 
-    try:
-        stack = build_controller(name, inclination=inclination, dt_s=dt_s)
-    except ValueError as exc:
-        raise UserInputError(f"--controller: {exc}") from None
+    stack = build_controller(name, inclination=inclination, dt_s=dt_s)
 
     def start_walking(obs) -> None:
         stack.set_command(ramped_command((forward_mps, 0.0, 0.0), min(1.0, walk_s / 2), walk_s, t0_s=obs.t_s))

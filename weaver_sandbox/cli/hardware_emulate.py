@@ -58,10 +58,7 @@ def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: st
     from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 
     cfg = _config(config_path, None, None)
-    try:
-        parsed = [parse_fault(f) for f in faults]
-    except ValueError as exc:
-        raise UserInputError(f"--fault: {exc}") from None
+    parsed = [parse_fault(f) for f in faults]
     configured = {int(i) for i in cfg.id_array().ravel()}
     for spec, fault in zip(faults, parsed, strict=True):
         if fault.servo_id is not None and fault.servo_id not in configured:

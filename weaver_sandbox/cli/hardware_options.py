@@ -67,20 +67,13 @@ def _write_npz(path: Path, **arrays) -> None:
 
 
 def _config(config_path: Path | None, port: str | None, baud: int | None):
-    from weaver_sandbox.hardware.config import HardwareConfigError, load_hardware_config
+    from weaver_sandbox.hardware.config import load_hardware_config
 
-    try:
-        return load_hardware_config(config_path, port=port, baud_rate=baud)
-    except HardwareConfigError as exc:
-        raise UserInputError(str(exc)) from None
+    return load_hardware_config(config_path, port=port, baud_rate=baud)
 
 
 def _imu(cfg, config_path: Path | None):
     """The configured IMU plug-in, started before the port is opened; a bad one is one line naming the file."""
-    from weaver_sandbox.hardware.config import HardwareConfigError
     from weaver_sandbox.hardware.imu import load_imu
 
-    try:
-        return load_imu(cfg, "defaults" if config_path is None else str(config_path))
-    except HardwareConfigError as exc:
-        raise UserInputError(str(exc)) from None
+    return load_imu(cfg, "defaults" if config_path is None else str(config_path))

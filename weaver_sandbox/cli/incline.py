@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError
 from weaver_sandbox.cli.compare import (
     batch_options,
     check_batch_options,
@@ -48,23 +47,20 @@ def incline(controllers, angles, static_angles, root_seed, walk_duration, static
     from weaver_sandbox.studies import batch
 
     ex = _ex
-    try:
-        check_batch_options(workers, root_seed)
-        for name, d in (("--walk-duration", walk_duration), ("--static-duration", static_duration)):
-            if d is not None and not d > 0:
-                raise batch.ExperimentInputError(f"{name} must be a positive number of seconds, got {d:g}")
-        fixed = [t for t in sets if t.partition("=")[0].strip() == "terrain.angle_deg"]
-        if fixed:
-            raise batch.ExperimentInputError(f"--set {fixed[0][:80]}: incline sets terrain.angle_deg itself "
-                                             "(from --angles and --static-angles)")
-        csets = ex.parse_controller_sets(controllers)
-        walk = ex.parse_angles(angles, "--angles")
-        static = ex.parse_angles(static_angles, "--static-angles")
-        specs = ex.plan_incline(csets, walk, static, root_seed=root_seed, walk_duration_s=walk_duration,
-                                static_duration_s=static_duration, extra=list(sets), plots=not no_plots)
-        batch.check_specs(specs)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from None
+    check_batch_options(workers, root_seed)
+    for name, d in (("--walk-duration", walk_duration), ("--static-duration", static_duration)):
+        if d is not None and not d > 0:
+            raise batch.ExperimentInputError(f"{name} must be a positive number of seconds, got {d:g}")
+    fixed = [t for t in sets if t.partition("=")[0].strip() == "terrain.angle_deg"]
+    if fixed:
+        raise batch.ExperimentInputError(f"--set {fixed[0][:80]}: incline sets terrain.angle_deg itself "
+                                         "(from --angles and --static-angles)")
+    csets = ex.parse_controller_sets(controllers)
+    walk = ex.parse_angles(angles, "--angles")
+    static = ex.parse_angles(static_angles, "--static-angles")
+    specs = ex.plan_incline(csets, walk, static, root_seed=root_seed, walk_duration_s=walk_duration,
+                            static_duration_s=static_duration, extra=list(sets), plots=not no_plots)
+    batch.check_specs(specs)
     click.echo(f"{len(specs)} runs: {len(csets)} controller set(s) x ({len(walk)} walking + {len(static)} standing "
                "angles)", err=True)
     with staged_directory(out_dir) as stage:

@@ -31,6 +31,6 @@ def readme(check, readme_path):
             click.echo(f"{path}: {'up to date' if ok else 'differs from the records (run: weaver readme)'}")
             sys.exit(0 if ok else 1)
         changed = gen.update_readme(path)
-    except (OSError, ValueError) as exc:
+    except (OSError, gen.ReadmeError) as exc:  # the README unreadable or without its markers: named here
         raise UserInputError(f"{path}: {exc}") from None
     click.echo(f"{path}: {'updated' if changed else 'already up to date'}")

@@ -49,22 +49,19 @@ def reproduce(full, runs, root_seed, workers, scheduler, out_dir, max_duration_s
     from weaver_sandbox.studies import reproduce as report
     from weaver_sandbox.studies.reproduce.readme import git_commit
 
-    try:
-        check_batch_options(workers, root_seed)
-        if runs is not None:
-            batch.check_repeats("--runs", runs)
-        if max_duration_s is not None and not max_duration_s > 0:
-            raise batch.ExperimentInputError(f"--max-duration must be > 0 s, got {max_duration_s}")
-        if record and max_duration_s is not None:
-            raise batch.ExperimentInputError("--record stores the README's numbers: not with --max-duration")
-        cfg = (report.ReproduceConfig.full_counts if full else report.ReproduceConfig.quick)(runs, root_seed)
-        cfg = replace(cfg, max_duration_s=max_duration_s, profile=profile)
-        specs = report.plan_reproduction(cfg)
-        if no_run_plots:
-            specs = [replace(s, plots=False) for s in specs]
-        batch.check_specs(specs)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from None
+    check_batch_options(workers, root_seed)
+    if runs is not None:
+        batch.check_repeats("--runs", runs)
+    if max_duration_s is not None and not max_duration_s > 0:
+        raise batch.ExperimentInputError(f"--max-duration must be > 0 s, got {max_duration_s}")
+    if record and max_duration_s is not None:
+        raise batch.ExperimentInputError("--record stores the README's numbers: not with --max-duration")
+    cfg = (report.ReproduceConfig.full_counts if full else report.ReproduceConfig.quick)(runs, root_seed)
+    cfg = replace(cfg, max_duration_s=max_duration_s, profile=profile)
+    specs = report.plan_reproduction(cfg)
+    if no_run_plots:
+        specs = [replace(s, plots=False) for s in specs]
+    batch.check_specs(specs)
     click.echo(f"{'full' if full else 'quick'} reproduction: {len(specs)} runs, {workers} worker(s), "
                f"profile {profile}", err=True)
     t0, commit = time.perf_counter(), git_commit()  # the code the runs use: read before they start
@@ -95,6 +92,6 @@ def _record(a) -> None:
     try:
         path = readme.write_record(a)
         changed = readme.update_readme()
-    except (OSError, readme.ReadmeError) as exc:
+    except OSError as exc:  # the record or the README cannot be written: one line, not a traceback
         raise UserInputError(str(exc)) from None
     click.echo(f"record: {path}; README.md {'updated' if changed else 'unchanged'}")

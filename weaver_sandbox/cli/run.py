@@ -39,6 +39,7 @@ from weaver_sandbox.cli.compare import leg_and_posture
 def run(scenario, controller, inclination, seed, duration_s, sets, out_dir, overwrite, gui, video, no_plots):
     """Run SCENARIO (a built-in name like 'flat' or a YAML file) and write the resolved scenario,
     series.csv, metrics.json and plots into --out."""
+    from weaver_sandbox.io.video import VideoPathError
     from weaver_sandbox.studies.batch import run_overrides, save_run
     from weaver_sandbox.studies.runner import run_scenario
 
@@ -48,15 +49,12 @@ def run(scenario, controller, inclination, seed, duration_s, sets, out_dir, over
     recorder = _video_recorder(video, overwrite, out_dir) if video else None
     with kept_on_interrupt(out_dir):
         with tick_progress(f"{sc.name}") as on_tick:
-            try:
-                result = run_scenario(sc, gui=gui, on_tick=on_tick, frame_hook=recorder)
-            except ValueError as exc:  # plug-in parameters are validated when the stack is built
-                raise UserInputError(f"{scenario}: {exc}") from None
+            result = run_scenario(sc, gui=gui, on_tick=on_tick, frame_hook=recorder)  # a plug-in's error: a bug
         save_run(result, out_dir, plots=not no_plots)
         if recorder is not None:
             try:
                 recorder.save()
-            except ValueError as exc:  # e.g. a file appeared at --video during the run: kept, never replaced
+            except VideoPathError as exc:  # a file appeared at --video during the run: kept; say where results are
                 raise UserInputError(f"--video: {exc}; results in {out_dir}") from None
     print_metrics_table({f"{sc.name} [{result.status}]": result.metrics})
     click.echo(f"results in {out_dir}")
@@ -66,7 +64,4 @@ def _video_recorder(path: str, overwrite: bool, out_dir):
     """The --video recorder, its path checked before the run (:func:`weaver_sandbox.io.video.check_video_path`)."""
     from weaver_sandbox.io.video import VideoRecorder, check_video_path
 
-    try:
-        return VideoRecorder(check_video_path(path, overwrite=overwrite, out_dir=out_dir), overwrite=overwrite)
-    except ValueError as exc:
-        raise UserInputError(str(exc)) from None
+    return VideoRecorder(check_video_path(path, overwrite=overwrite, out_dir=out_dir), overwrite=overwrite)

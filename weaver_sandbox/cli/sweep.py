@@ -28,10 +28,7 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
 
     if workers is not None and scheduler is not None:
         raise UserInputError("--workers applies to local processes; with --scheduler the Dask cluster's workers run")
-    try:
-        design = sw.load_sweep(sweep_file, import_files=not dry_run)  # a dry run imports no plug-in file
-    except sw.SweepError as exc:
-        raise UserInputError(str(exc)) from None
+    design = sw.load_sweep(sweep_file, import_files=not dry_run)  # a dry run imports no plug-in file
     out_dir = checked_sweep_dir(out_dir, design.name)
     problem = sw.overwrite_problem(design, out_dir)
     if problem:
@@ -47,10 +44,7 @@ def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
         if n_runs > 50:
             click.echo(f"  ... {n_runs - 50} more")
         return
-    try:
-        pool = batch.make_pool(workers, scheduler)
-    except batch.PoolError as exc:  # no Dask extra, scheduler unreachable
-        raise UserInputError(str(exc)) from None
+    pool = batch.make_pool(workers, scheduler)
     click.echo(f"running on {pool.description}")
     with _progress(design.name) as on_progress:
         try:

@@ -17,6 +17,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from weaver_sandbox.config.loader import MAX_PROBLEMS, format_problems, show_value
+from weaver_sandbox.core.errors import one_line
 
 #: Finds the model class of a section whose class depends on its content (``(field_annotation,
 #: node) -> model class or None``), e.g. the scenario's terrain section, selected by its ``type``.
@@ -34,7 +35,7 @@ MAX_HINT_WORD = 100
 
 def clip_key(part: str) -> str:
     """One part of a dotted key, clipped to :data:`MAX_KEY_CHARS` characters (``...``)."""
-    return part if len(part) <= MAX_KEY_CHARS else part[: MAX_KEY_CHARS - 3] + "..."
+    return one_line(part, MAX_KEY_CHARS)
 
 
 def allowed_hint(word: str, allowed: Sequence[str], limit: int = 120) -> str:

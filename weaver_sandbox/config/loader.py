@@ -1,7 +1,8 @@
 """The one strict YAML reader of every file the sandbox reads (scenarios, sweeps, hardware configs).
 
 Safe YAML (no Python objects) with duplicate mapping keys rejected instead of silently keeping the
-last one. Every failure is a :class:`ConfigError` (a ValueError) whose ``str()`` is one bounded line
+last one. Every failure is a :class:`ConfigError` (an :class:`~weaver_sandbox.core.errors.InputError`)
+whose ``str()`` is one bounded line
 ``FILE: KEY: PROBLEM[; KEY: PROBLEM ...]``, where KEY is a dotted key or a ``line L, column C`` position.
 """
 
@@ -14,49 +15,32 @@ from typing import Any
 
 import yaml
 
-#: Most problems one error line lists (the rest are counted) and most characters of one problem.
+from weaver_sandbox.core.errors import MAX_PROBLEM_CHARS, MAX_QUOTED_CHARS, MAX_SHOWN_PATH_CHARS, InputError, one_line
+
+#: Most problems one error line lists (the rest are counted).
 MAX_PROBLEMS = 5
-MAX_PROBLEM_CHARS = 400
-
-
-def one_line(text: Any, limit: int = MAX_PROBLEM_CHARS) -> str:
-    """``text`` with runs of whitespace (newlines too) collapsed, clipped to ``limit`` characters."""
-    flat = " ".join(str(text).split())
-    return flat if len(flat) <= limit else flat[: limit - 3] + "..."
 
 
 def format_problems(file: str, problems: Sequence[tuple[str, str]], limit: int = MAX_PROBLEMS) -> str:
     """``FILE: KEY: PROBLEM; ...`` with at most ``limit`` problems, then ``(and N more problem(s))``."""
-    parts = [f"{key}: {one_line(p)}" if key else one_line(p) for key, p in problems[:limit]]
+    parts = [f"{key}: {one_line(p, MAX_PROBLEM_CHARS)}" if key else one_line(p, MAX_PROBLEM_CHARS)
+             for key, p in problems[:limit]]
     more = f" (and {len(problems) - limit} more problem(s))" if len(problems) > limit else ""
-    return f"{clip_middle(str(file))}: " + "; ".join(parts) + more
+    return f"{one_line(file, MAX_SHOWN_PATH_CHARS)}: " + "; ".join(parts) + more
 
 
-def clip_middle(text: str, limit: int = 300) -> str:
-    """``text`` shortened to ``limit`` characters by an ellipsis in the middle (a long path keeps both ends)."""
-    if len(text) <= limit:
-        return text
-    half = (limit - 3) // 2
-    return text[:half] + "..." + text[len(text) - (limit - 3 - half):]
-
-
-class ConfigError(ValueError):
-    """Bad input file. ``str()`` is one line: ``FILE: KEY: PROBLEM[; KEY: PROBLEM ...]``."""
+class ConfigError(InputError):
+    """Bad input file, with every problem found in it. ``str()`` is one line:
+    ``FILE: KEY: PROBLEM[; KEY: PROBLEM ...]``; ``key`` and ``problem`` are those of the first problem
+    (``key`` a dotted key or ``line L, column C``, '' for the whole file), ``problems`` all of them."""
 
     def __init__(self, file: str, problems: Sequence[tuple[str, str]]):
-        self.file = str(file)
         self.problems = list(problems) or [("", "invalid")]
-        super().__init__(format_problems(self.file, self.problems))
+        key, problem = self.problems[0]
+        super().__init__(problem, file=file, key=key)
 
-    @property
-    def key(self) -> str:
-        """Dotted key (or ``line L, column C``) of the first problem ('' when it is the whole file)."""
-        return self.problems[0][0]
-
-    @property
-    def problem(self) -> str:
-        """Text of the first problem."""
-        return self.problems[0][1]
+    def _text(self) -> str:
+        return format_problems(self.file, self.problems)
 
 
 #: Builds the error to raise from (file shown, [(key, problem), ...]); a ConfigError subclass fits.
@@ -156,7 +140,7 @@ def yaml_problem(exc: yaml.YAMLError) -> tuple[str, str]:
     mark = getattr(exc, "problem_mark", None)
     where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
     problem = getattr(exc, "problem", None) or str(exc)
-    return where, f"YAML syntax error: {one_line(problem)}"
+    return where, f"YAML syntax error: {one_line(problem, MAX_PROBLEM_CHARS)}"
 
 
 def show_value(value: Any) -> str:
@@ -166,7 +150,7 @@ def show_value(value: Any) -> str:
     if isinstance(value, float):
         return str(int(value)) if value.is_integer() else repr(value)
     if isinstance(value, str):
-        return repr(one_line(value, 80))
+        return repr(one_line(value, MAX_QUOTED_CHARS))
     if isinstance(value, Mapping):
         return "a mapping"
     if isinstance(value, (list, tuple)):

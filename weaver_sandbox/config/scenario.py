@@ -32,7 +32,7 @@ from pydantic import BaseModel, ConfigDict, Field, SerializeAsAny, ValidationErr
 
 from weaver_sandbox.config.controller import ControllerSelection
 from weaver_sandbox.config.errors import allowed_hint, validation_problems
-from weaver_sandbox.config.loader import ConfigError, one_line, read_yaml_mapping
+from weaver_sandbox.config.loader import ConfigError, read_yaml_mapping
 from weaver_sandbox.config.overrides import apply_overrides, blame_overrides
 from weaver_sandbox.config.sections import (
     Command,
@@ -47,6 +47,7 @@ from weaver_sandbox.config.sections import (
     finite_tree,
 )
 from weaver_sandbox.config.trust import deferred, is_file_plugin, place_plugins
+from weaver_sandbox.core.errors import MAX_QUOTED_CHARS, MAX_SHOWN_PATH_CHARS, one_line
 from weaver_sandbox.sim.terrain import registry as terrains
 from weaver_sandbox.sim.terrain.base import TerrainConfig
 from weaver_sandbox.sim.terrain.flat import FlatTerrainConfig
@@ -160,14 +161,15 @@ def _resolve(path_or_name: str | Path) -> tuple[Path, str, bool]:
     """(file path, name shown in messages, was a bare name) for a scenario name or a path."""
     text = str(path_or_name)
     if len(text) > MAX_PATH_CHARS:
-        raise ScenarioError(one_line(text, 80), [("", f"name or path longer than {MAX_PATH_CHARS} characters")])
+        raise ScenarioError(one_line(text, MAX_QUOTED_CHARS),
+                            [("", f"name or path longer than {MAX_PATH_CHARS} characters")])
     bare = not isinstance(path_or_name, Path) and re.fullmatch(r"[A-Za-z0-9_\-]+", text) is not None
     path = SCENARIO_DIR / f"{text}.yaml" if bare else Path(path_or_name).expanduser()
     try:
         shown = str(path.resolve().relative_to(Path.cwd()))
     except (OSError, ValueError):
         shown = str(path)
-    return path, one_line(shown, 300), bare
+    return path, one_line(shown, MAX_SHOWN_PATH_CHARS), bare
 
 
 def _new_section(name: str) -> dict:

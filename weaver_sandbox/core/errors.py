@@ -15,6 +15,13 @@ from typing import Any
 
 #: Longest line an error message may be (a longer one is shortened in the middle, keeping both ends).
 MAX_LINE_CHARS = 1000
+#: Longest parts of a line: one problem of a file (several may share the line), the file's path shown,
+#: and the text of an exception raised by a user's code (a plug-in) quoted as the cause of a problem.
+MAX_PROBLEM_CHARS = 400
+MAX_SHOWN_PATH_CHARS = 300
+MAX_CAUSE_CHARS = 300
+#: Longest value or name quoted inside a problem (``must be <= 60 (got 'steep...')``).
+MAX_QUOTED_CHARS = 80
 
 
 def one_line(text: Any, limit: int = MAX_LINE_CHARS) -> str:
@@ -38,5 +45,19 @@ class InputError(ValueError):
         super().__init__(self._text())
 
     def _text(self) -> str:
+        """The one line ``str()`` is (a subclass with more than one problem words it itself)."""
         parts = [p for p in (self.file, self.key) if p]
         return one_line(": ".join([*parts, self.problem]))
+
+    def __reduce__(self):
+        """Pickled with its attributes (a worker process hands the error to the parent), whatever the
+        subclass's constructor takes."""
+        return _restore, (type(self), self.args, self.__dict__)
+
+
+def _restore(cls: type[InputError], args: tuple, state: dict) -> InputError:
+    """An :class:`InputError` (or subclass) unpickled without calling its constructor."""
+    error = cls.__new__(cls, *args)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error

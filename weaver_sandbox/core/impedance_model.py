@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.paper import IMPEDANCE_DAMPING_RATIO, IMPEDANCE_OMEGA0_RAD_S, IMPEDANCE_STIFFNESS_N_PER_M
 
 #: OpenSHC's default virtual-time stretch: 0.5 s of virtual time per 0.02 s control tick.
@@ -110,8 +111,10 @@ class ImpedanceModel:
 
 
 def _require(ok: bool, message: str) -> None:
+    """:class:`~weaver_sandbox.core.errors.InputError` unless ``ok``: an impedance's values always come from
+    the user (options, scenario keys, plug-in parameters)."""
     if not ok:
-        raise ValueError(message)
+        raise InputError(message)
 
 
 def rk4_mass_spring_damper(z, zd, u, m: float, b: float, c: float, dt_s: float):

@@ -29,6 +29,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from weaver_sandbox.core.errors import MAX_CAUSE_CHARS, InputError, one_line
+
 _TARGET_FORM = "'package.module:Class' or 'file.py:Class'"
 #: Most characters of a name or target quoted in an error message.
 SHOWN_CHARS = 120
@@ -36,17 +38,16 @@ SHOWN_CHARS = 120
 
 def quoted(text: object) -> str:
     """``repr`` of a name or target for an error message, clipped to :data:`SHOWN_CHARS` (``...``)."""
-    text = str(text)
-    return repr(text if len(text) <= SHOWN_CHARS else text[: SHOWN_CHARS - 3] + "...")
+    return repr(one_line(text, SHOWN_CHARS))
 
 
 def split_target(target: str) -> tuple[str, str]:
-    """(module or file, attribute) of a ``"where:Attr"`` target; ValueError if it has not that form."""
+    """(module or file, attribute) of a ``"where:Attr"`` target; InputError if it has not that form."""
     if not isinstance(target, str) or target.count(":") < 1:
-        raise ValueError(f"plug-in target must look like {_TARGET_FORM}, got {quoted(target)}")
+        raise InputError(f"plug-in target must look like {_TARGET_FORM}, got {quoted(target)}")
     where, _, attr = target.rpartition(":")
     if not where or not attr.isidentifier():
-        raise ValueError(f"plug-in target must look like {_TARGET_FORM}, got {quoted(target)}")
+        raise InputError(f"plug-in target must look like {_TARGET_FORM}, got {quoted(target)}")
     return where, attr
 
 
@@ -72,25 +73,25 @@ def absolute_target(target: str, base_dir: str | Path | None = None) -> str:
 
 def confine_file_target(target: str, roots: list[Path]) -> str:
     """A ``"file.py:Class"`` target named in a file, made absolute against ``roots[0]`` (the file's
-    folder) and checked to lie, symlinks resolved, inside one of ``roots``; ValueError otherwise (the
+    folder) and checked to lie, symlinks resolved, inside one of ``roots``; InputError otherwise (the
     file is never imported here)."""
     path, attr = file_target(target) or (None, "")
     if path is None:
-        raise ValueError(f"not a file target: {quoted(target)}")
+        raise InputError(f"not a file target: {quoted(target)}")
     if str(path).startswith("~"):
-        raise ValueError(f"file plug-in {quoted(target)}: '~' is not expanded in files; give a path inside "
+        raise InputError(f"file plug-in {quoted(target)}: '~' is not expanded in files; give a path inside "
                          f"{roots[0]}")
     try:
         resolved = (roots[0] / path).resolve()  # an absolute path stays itself; symlinks are followed
         inside = any(resolved.is_relative_to(root.resolve()) for root in roots)
         found = resolved.is_file()
     except (OSError, ValueError) as exc:
-        raise ValueError(f"file plug-in {quoted(target)}: unusable path ({type(exc).__name__})") from None
+        raise InputError(f"file plug-in {quoted(target)}: unusable path ({type(exc).__name__})") from None
     if not inside:
-        raise ValueError(f"file plug-in {quoted(target)} is outside {roots[0]} (it resolves to {quoted(resolved)}); "
+        raise InputError(f"file plug-in {quoted(target)} is outside {roots[0]} (it resolves to {quoted(resolved)}); "
                          "a file may name plug-in files only in its own folder tree")
     if not found:
-        raise ValueError(f"file plug-in {quoted(target)}: file not found: {quoted(resolved)}")
+        raise InputError(f"file plug-in {quoted(target)}: file not found: {quoted(resolved)}")
     return f"{resolved}:{attr}"
 
 
@@ -103,14 +104,14 @@ def import_file(path: Path, what: str = "plug-in") -> Any:
         return sys.modules[mod_name]
     spec = importlib.util.spec_from_file_location(mod_name, path)
     if spec is None or spec.loader is None:
-        raise ValueError(f"cannot import {what} file {path}")
+        raise InputError(f"cannot import {what} file {path}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[mod_name] = module  # dataclasses and pickling look the module up here
     try:
         spec.loader.exec_module(module)
     except (Exception, SystemExit) as exc:  # noqa: BLE001 -- a user's file may raise anything; one line
         del sys.modules[mod_name]
-        raise ValueError(f"{what} file {path} failed to import: {failure_text(exc)}") from None
+        raise InputError(f"{what} file {path} failed to import: {failure_text(exc)}") from None
     return module
 
 
@@ -118,13 +119,12 @@ def failure_text(exc: BaseException) -> str:
     """``Type: message`` of an exception raised by a user's code, on one line of at most 300 characters."""
     if isinstance(exc, SystemExit):
         return f"it called sys.exit({exc.code!r})"
-    text = " ".join(f"{type(exc).__name__}: {exc}".split())
-    return text if len(text) <= 300 else text[:297] + "..."
+    return one_line(f"{type(exc).__name__}: {exc}", MAX_CAUSE_CHARS)
 
 
 def import_target(target: str, base_dir: str | Path | None = None, what: str = "plug-in",
                   shown: str | None = None) -> Any:
-    """The object a ``"module:Attr"`` or ``"file.py:Attr"`` target names; ValueError naming ``shown``."""
+    """The object a ``"module:Attr"`` or ``"file.py:Attr"`` target names; InputError naming ``shown``."""
     label = quoted(target if shown is None else shown)
     where, attr = split_target(target)
     if file_target(target) is not None:
@@ -132,18 +132,18 @@ def import_target(target: str, base_dir: str | Path | None = None, what: str = "
         if not path.is_absolute():
             path = Path(base_dir or Path.cwd()) / path
         if not path.is_file():
-            raise ValueError(f"{what} file not found: {path} (from {label})")
+            raise InputError(f"{what} file not found: {path} (from {label})")
         module = import_file(path, what)
     else:
         try:
             module = importlib.import_module(where)
         except ImportError as exc:
-            raise ValueError(f"cannot import {what} module {where!r} (from {label}): {exc}") from None
+            raise InputError(f"cannot import {what} module {where!r} (from {label}): {exc}") from None
         except (Exception, SystemExit) as exc:  # noqa: BLE001 -- the module's own code failed: one line
-            raise ValueError(f"{what} module {where!r} (from {label}) failed to import: {failure_text(exc)}") from None
+            raise InputError(f"{what} module {where!r} (from {label}) failed to import: {failure_text(exc)}") from None
     obj = getattr(module, attr, None)
     if obj is None:
-        raise ValueError(f"{what} {label}: {where} has no attribute {attr!r}")
+        raise InputError(f"{what} {label}: {where} has no attribute {attr!r}")
     return obj
 
 
@@ -203,16 +203,16 @@ class PluginRegistry:
         return name_or_target in known or name_or_target in known.values()
 
     def load(self, name_or_target: str, base_dir: str | Path | None = None) -> type:
-        """The plug-in class for a registered name, an entry point or a direct target; ValueError if the
+        """The plug-in class for a registered name, an entry point or a direct target; InputError if the
         target names anything but a class that passes the registry's check."""
         target = self.target(name_or_target)
         if ":" not in target:
             known = ", ".join(sorted(self.registered()))
-            raise ValueError(f"unknown {self.what} {quoted(name_or_target)}; available: {known} "
+            raise InputError(f"unknown {self.what} {quoted(name_or_target)}; available: {known} "
                              f"(or give {_TARGET_FORM})")
         cls = import_target(target, base_dir, self.what, shown=name_or_target)
         if not isinstance(cls, type):
-            raise ValueError(f"{self.what} {quoted(name_or_target)}: {quoted(target)} is a {type(cls).__name__}, "
+            raise InputError(f"{self.what} {quoted(name_or_target)}: {quoted(target)} is a {type(cls).__name__}, "
                              "not a class")
         if self._check is not None:
             self._check(cls, name_or_target)

@@ -17,6 +17,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.robot import JOINT_NAMES, N_LEGS, SERVOS, WEAVER, ServoSpec
 from weaver_sandbox.hardware import protocol as pr
 
@@ -24,7 +25,7 @@ LEG_NAMES: tuple[str, ...] = tuple(leg.name for leg in WEAVER.legs)
 DEFAULT_CONFIG_PATH = Path(__file__).with_name("weaver.yaml")
 
 
-class HardwareConfigError(ValueError):
+class HardwareConfigError(InputError):
     """A bad hardware config; the message names the file, the key and the problem."""
 
 
@@ -235,16 +236,21 @@ def load_hardware_config(path: str | Path | None = None, **overrides) -> Hardwar
 
     Raises :class:`HardwareConfigError` naming the file, the key and the problem.
     """
-    from weaver_sandbox.config.errors import format_validation_error
-    from weaver_sandbox.config.loader import format_problems, read_yaml_mapping
+    from weaver_sandbox.config.errors import validation_problems
+    from weaver_sandbox.config.loader import read_yaml_mapping
 
     source = "defaults" if path is None else str(path)
     data: dict = {}
     if path is not None:
         data = read_yaml_mapping(path, what="hardware settings", empty_ok=True,
-                                 error=lambda file, problems: HardwareConfigError(format_problems(file, problems)))
+                                 error=lambda file, problems: _error(file, *problems[0]))
     data.update({k: v for k, v in overrides.items() if v is not None})
     try:
         return HardwareConfig.model_validate(data)
     except ValidationError as exc:
-        raise HardwareConfigError(format_validation_error(source, exc, data, HardwareConfig, limit=1)) from None
+        raise _error(source, *validation_problems(exc, data, HardwareConfig)[0]) from None
+
+
+def _error(file: str, key: str, problem: str) -> HardwareConfigError:
+    """The first problem of a hardware config file (the one loader's ``(key, problem)``), as raised."""
+    return HardwareConfigError(problem, file=file, key=key)

@@ -8,6 +8,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from weaver_sandbox.core.errors import MAX_CAUSE_CHARS, one_line
 from weaver_sandbox.hardware.config import HardwareConfig, HardwareConfigError
 
 
@@ -32,28 +33,28 @@ class ImuSource(Protocol):
 def load_imu(config: HardwareConfig, source: str = "config") -> ImuSource | None:
     """Construct the configured IMU plug-in, or None. Raises :class:`HardwareConfigError` (one line
     ``SOURCE: imu.plugin: PROBLEM`` or ``SOURCE: imu.options: PROBLEM``; ``source``: the config file)."""
-    from weaver_sandbox.config.loader import one_line
-
     if config.imu is None:
         return None
     plugin = config.imu.plugin
     module_name, _, class_name = plugin.partition(":")
     if module_name.endswith(".py") or "/" in module_name:
-        raise HardwareConfigError(f"{source}: imu.plugin: {plugin!r} names a file; the IMU plug-in is an "
-                                  "importable 'module:Class'")
+        raise HardwareConfigError(f"{plugin!r} names a file; the IMU plug-in is an importable 'module:Class'",
+                                  file=source, key="imu.plugin")
     try:
         cls = getattr(importlib.import_module(module_name), class_name)
     except Exception as exc:  # noqa: BLE001 -- importing a user's module may raise anything: one line
-        raise HardwareConfigError(f"{source}: imu.plugin: cannot load {plugin!r}: {one_line(exc, 300)}") from None
+        raise HardwareConfigError(f"cannot load {plugin!r}: {one_line(exc, MAX_CAUSE_CHARS)}",
+                                  file=source, key="imu.plugin") from None
     if not isinstance(cls, type):
-        raise HardwareConfigError(f"{source}: imu.plugin: {plugin} is not a class")
+        raise HardwareConfigError(f"{plugin} is not a class", file=source, key="imu.plugin")
     try:
         imu = cls(**config.imu.options)
     except TypeError as exc:
-        raise HardwareConfigError(f"{source}: imu.options: {plugin} rejected them: {one_line(exc, 300)}") from None
+        raise HardwareConfigError(f"{plugin} rejected them: {one_line(exc, MAX_CAUSE_CHARS)}",
+                                  file=source, key="imu.options") from None
     except Exception as exc:  # noqa: BLE001 -- a user's plug-in may raise anything: one line, not a traceback
-        raise HardwareConfigError(f"{source}: imu.options: {plugin} failed to start: "
-                                  f"{type(exc).__name__}: {one_line(exc, 300)}") from None
+        raise HardwareConfigError(f"{plugin} failed to start: {type(exc).__name__}: {one_line(exc, MAX_CAUSE_CHARS)}",
+                                  file=source, key="imu.options") from None
     if not isinstance(imu, ImuSource):
-        raise HardwareConfigError(f"{source}: imu.plugin: {plugin} has no read() method")
+        raise HardwareConfigError(f"{plugin} has no read() method", file=source, key="imu.plugin")
     return imu

@@ -12,6 +12,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from weaver_sandbox.core.errors import one_line
+
 #: Folders of pseudo files: nothing is ever written there.
 SYSTEM_DIRS = ("/dev", "/proc", "/sys")
 #: What an existing file's refusal suggests unless a caller says better.
@@ -20,8 +22,7 @@ REPLACE_HINT = "pass --overwrite to replace it, or choose another name"
 
 def short(path, keep: int = 100) -> str:
     """``path`` for a one-line message: a long one keeps its start and end around '...'."""
-    text = os.fspath(path)
-    return text if len(text) <= keep else f"{text[: keep - 30]}...{text[-27:]}"
+    return one_line(os.fspath(path), keep)
 
 
 def file_problem(path: Path, *, overwrite: bool, exists_hint: str = REPLACE_HINT,

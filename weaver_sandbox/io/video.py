@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.io.outfile import file_problem, short
 
 FORMATS = (".gif", ".mp4")
@@ -33,7 +34,7 @@ FORMATS = (".gif", ".mp4")
 _TMP_STEM_MAX = 120
 
 
-class VideoPathError(ValueError):
+class VideoPathError(InputError):
     """A --video path that must not be written (one line, naming the path and the problem)."""
 
 
@@ -115,10 +116,10 @@ class VideoRecorder:
         self.overwrite = bool(overwrite)  # False: save() never replaces a file that appeared at ``path``
         suffix = self.path.suffix.lower()
         if suffix not in FORMATS:
-            raise ValueError(f"video file {self.path}: unsupported format {suffix or '(none)'!r}; use .gif or .mp4")
+            raise VideoPathError(f"video file {self.path}: unsupported format {suffix or '(none)'!r}; use .gif or .mp4")
         if suffix == ".mp4" and not _have_ffmpeg():
-            raise ValueError(f"video file {self.path}: MP4 needs the imageio-ffmpeg package (pip install "
-                             "-e \".[video]\", it bundles ffmpeg); or write a .gif instead")
+            raise VideoPathError(f"video file {self.path}: MP4 needs the imageio-ffmpeg package (pip install "
+                                 "-e \".[video]\", it bundles ffmpeg); or write a .gif instead")
         if not (isinstance(every, int) and every >= 1):
             raise ValueError(f"every must be an integer >= 1, got {every!r}")
         if not (16 <= width <= 4096 and 16 <= height <= 4096):

@@ -20,6 +20,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from weaver_sandbox.config.scenario import Scenario
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.robot import WEAVER, WeaverParams
 from weaver_sandbox.studies.bench_parts import BareWorld, cpu_clock, parts_ms, parts_pass
 from weaver_sandbox.studies.runner import run_scenario
@@ -45,9 +46,9 @@ PROFILE_KEYS = ("overrides", "status", "physics_steps_per_tick", "bare", "full",
 
 
 def overrides_for(profile: str) -> list[str]:
-    """The ``KEY=VALUE`` scenario overrides of a profile of :data:`PROFILES` (KeyError naming the choices)."""
+    """The ``KEY=VALUE`` scenario overrides of a profile of :data:`PROFILES` (InputError naming the choices)."""
     if profile not in PROFILES:
-        raise KeyError(f"unknown profile {profile!r}; choose from {', '.join(PROFILES)}")
+        raise InputError(f"unknown profile {profile!r}; choose from {', '.join(PROFILES)}", key="--profile")
     return [f"{k}={v}" for k, v in PROFILES[profile].items()]
 
 
@@ -89,7 +90,7 @@ def _full_pass(scenario: Scenario, params: WeaverParams, goals: np.ndarray | Non
             bare.close()
     n = len(rows) + 1
     if n < 3:
-        raise ValueError(f"{scenario.name}: the run ended after {n} ticks ({result.status}); benchmark a longer run")
+        raise InputError(f"the run ended after {n} ticks ({result.status}); benchmark a longer run", file=scenario.name)
     a = np.array(rows)
     return {"result": result, "ticks": n, "full_cpu": a[:, 0], "full_wall": a[:, 1], "bare_cpu": a[:, 2],
             "bare_wall": a[:, 3], "tail_cpu": tail[0], "tail_wall": tail[1], "replay_identical": identical}
@@ -139,7 +140,7 @@ def bench(scenarios: Scenario | Mapping[str, Scenario], *, repeats: int = 5, par
     profile's, paired round by round.
     """
     if repeats < 1:
-        raise ValueError(f"repeats must be >= 1, got {repeats}")
+        raise InputError(f"must be >= 1, got {repeats}", key="--repeats")
     scenarios = {"reference": scenarios} if isinstance(scenarios, Scenario) else dict(scenarios)
     say = progress or (lambda text: None)
     first, goals, rounds, parts = {}, {}, {k: [] for k in scenarios}, {k: [] for k in scenarios}

@@ -291,14 +291,20 @@ def _loop(robot, controller, scenario, rec, monitor, n_ticks, params, on_tick, f
     obs = robot.read()
     controller.reset(obs)
     for i in range(n_ticks):
+        # Numerical divergence only: a non-finite joint goal (below) or body state (the monitor), or numpy's
+        # own numerical failures -- a singular matrix in a solve (LinAlgError), an overflow where np.errstate
+        # raises (FloatingPointError). Any other exception (a ValueError or KeyError from a plug-in) is a
+        # bug and leaves the run as one: a traceback, not status diverged.
         try:
             command.observe(planar_pose(truth))
             q_goal = controller.step(obs)
+            if not np.all(np.isfinite(q_goal)):
+                return DIVERGED, f"the controller's joint goal is not finite at tick {i}"
             robot.write_goal_positions(q_goal)
             robot.step()
             obs = robot.read()
             truth = robot.ground_truth()
-        except (FloatingPointError, ValueError, np.linalg.LinAlgError) as exc:
+        except (FloatingPointError, np.linalg.LinAlgError) as exc:
             return DIVERGED, f"{type(exc).__name__}: {exc}"
         on, beside = bounds.flags(truth.body_pos_m)
         rec.record(obs, truth, q_goal, params, operator_cmd=command.last, on_terrain=on)

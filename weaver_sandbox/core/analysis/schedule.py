@@ -23,6 +23,7 @@ from weaver_sandbox.core.analysis.continuous import response_horizon_s, stance_l
 from weaver_sandbox.core.analysis.discretisation import rk4_spectral_radius
 from weaver_sandbox.core.analysis.sensing import SensingChain
 from weaver_sandbox.core.analysis.time_base import MIN_GAIN_MARGIN
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.impedance_model import ImpedanceModel
 
 #: Columns of :func:`schedule_csv` / :func:`schedule_markdown`.
@@ -69,7 +70,8 @@ def schedule_points(models: Sequence[ImpedanceModel], rate_hz: float, chain: Sen
 
 
 def check_schedule(points: Sequence[SchedulePoint], min_margin: float = MIN_GAIN_MARGIN) -> None:
-    """Raise ValueError (one line) naming the least stable reachable stiffness if any point is not stable."""
+    """Raise :class:`~weaver_sandbox.core.errors.InputError` (one line) naming the least stable reachable
+    stiffness if any point is not stable."""
     bad = [p for p in points if not p.stable]
     if not bad:
         return
@@ -78,7 +80,7 @@ def check_schedule(points: Sequence[SchedulePoint], min_margin: float = MIN_GAIN
            else f"the contact loop's gain margin is {worst.gain_margin:.3g} < {min_margin:g}")
     ok = [p.c_n_per_m for p in points if p.stable]
     hint = f"; stable from {min(ok):.4g} N/m on the grid" if ok else ""
-    raise ValueError(f"schedule leaves the stable region: at c_virt = {worst.c_n_per_m:.4g} N/m {why}{hint}")
+    raise InputError(f"schedule leaves the stable region: at c_virt = {worst.c_n_per_m:.4g} N/m {why}{hint}")
 
 
 def _cell(p: SchedulePoint, col: str) -> str:

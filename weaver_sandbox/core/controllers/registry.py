@@ -17,6 +17,7 @@ import numpy as np
 
 from weaver_sandbox.core.controllers.params import param_defaults, parse_params
 from weaver_sandbox.core.controllers.protocol import KINDS
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.plugins import PluginRegistry
 from weaver_sandbox.core.robot import WEAVER, WeaverParams
 
@@ -26,12 +27,12 @@ ENTRY_POINT_GROUP = "weaver_sandbox.controllers"
 def _check_class(cls: type, shown: str) -> None:
     kind = getattr(cls, "kind", None)
     if kind not in KINDS:
-        raise ValueError(f"controller plug-in {shown!r}: class {cls.__name__} must set kind to one of {KINDS}, "
+        raise InputError(f"controller plug-in {shown!r}: class {cls.__name__} must set kind to one of {KINDS}, "
                          f"got {kind!r}")
     params = getattr(cls, "Params", None)
     if not (isinstance(params, type) and dataclasses.is_dataclass(params)):
         got = "none" if params is None else repr(params)[:80]
-        raise ValueError(f"controller plug-in {shown!r}: class {cls.__name__} must define a Params dataclass "
+        raise InputError(f"controller plug-in {shown!r}: class {cls.__name__} must define a Params dataclass "
                          f"(got {got})")
 
 
@@ -79,7 +80,7 @@ def make(name: str, *, robot: WeaverParams = WEAVER, dt_s: float | None = None,
     """
     cls = load(name, base_dir)
     if kind is not None and cls.kind != kind:
-        raise ValueError(f"controller plug-in {name!r} is a {cls.kind} plug-in, expected a {kind} plug-in")
+        raise InputError(f"controller plug-in {name!r} is a {cls.kind} plug-in, expected a {kind} plug-in")
     p = parse_params(cls.Params, params, owner=f"controller plug-in {name!r}")
     dt = 1.0 / robot.servo_bus_rate_hz if dt_s is None else float(dt_s)
     if not dt > 0:

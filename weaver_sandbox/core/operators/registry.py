@@ -6,12 +6,13 @@ from collections.abc import Mapping
 from typing import Any
 
 from weaver_sandbox.core.controllers.params import parse_params
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.plugins import PluginRegistry
 
 
 def _check_class(cls: type, shown: str) -> None:
     if getattr(cls, "kind", None) != "operator" or not hasattr(cls, "Params"):
-        raise ValueError(f"operator plug-in {shown!r}: class {cls.__name__} must set kind = 'operator' "
+        raise InputError(f"operator plug-in {shown!r}: class {cls.__name__} must set kind = 'operator' "
                          "and define a Params dataclass")
 
 

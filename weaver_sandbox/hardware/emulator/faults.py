@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.hardware.protocol import MAX_ID, VOLT_PER_VOLTAGE_UNIT, HardwareError
 
 
@@ -70,7 +71,8 @@ def parse_fault(spec: str) -> Fault:
     """Parse ``KIND:ID[=VALUE][@AFTER_S]``, e.g. ``no_reply:23@2``, ``hw_error:11=overload``, ``slow:all=5``.
 
     ``ID`` is a servo ID or ``all``; a ``hw_error`` value may be a bit name (voltage, overheating,
-    encoder, shock, overload) or an integer. Raises ``ValueError`` with the problem.
+    encoder, shock, overload) or an integer. Raises :class:`~weaver_sandbox.core.errors.InputError`
+    (key ``--fault``) with the problem.
     """
     body, _, after = spec.partition("@")
     kind_text, sep, rest = body.partition(":")
@@ -78,9 +80,9 @@ def parse_fault(spec: str) -> Fault:
         kind = FaultKind(kind_text.strip())
     except ValueError:
         names = ", ".join(k.value for k in FaultKind)
-        raise ValueError(f"fault {spec!r}: unknown kind {kind_text!r} (one of {names})") from None
+        raise InputError(f"fault {spec!r}: unknown kind {kind_text!r} (one of {names})", key="--fault") from None
     if not sep:
-        raise ValueError(f"fault {spec!r}: expected KIND:ID[=VALUE][@AFTER_S]")
+        raise InputError(f"fault {spec!r}: expected KIND:ID[=VALUE][@AFTER_S]", key="--fault")
     id_text, _, value_text = rest.partition("=")
     try:
         servo_id = None if id_text.strip() == "all" else int(id_text)
@@ -90,8 +92,8 @@ def parse_fault(spec: str) -> Fault:
         after_s = float(after) if after else 0.0
         if not (math.isfinite(after_s) and after_s >= 0.0):
             raise ValueError(f"@AFTER_S must be a finite number of seconds >= 0, got {after.strip()!r}")
-    except ValueError as exc:
-        raise ValueError(f"fault {spec!r}: {exc}") from None
+    except ValueError as exc:  # the ID, value or time of this one spec (raised just above or by int/float)
+        raise InputError(f"fault {spec!r}: {exc}", key="--fault") from None
     return Fault(kind, servo_id, value, after_s)
 
 

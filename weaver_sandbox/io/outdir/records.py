@@ -9,6 +9,8 @@ import socket
 from collections.abc import Callable
 from pathlib import Path
 
+from weaver_sandbox.core.errors import InputError
+
 #: Marker file of a completed result folder (JSON: format, version, kind, files).
 MARKER = "weaver-result.json"
 #: Owner record of a staging folder (JSON: format, pid, host, boot_id, start_ticks).
@@ -20,7 +22,7 @@ _BOOT_ID = Path("/proc/sys/kernel/random/boot_id")
 Report = Callable[[str], None]
 
 
-class OutDirError(ValueError):
+class OutDirError(InputError):
     """An --out folder that must not be written or replaced; the message is one line."""
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from pydantic import ValidationError
 from pydantic_core import InitErrorDetails
 
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.plugins import PluginRegistry
 from weaver_sandbox.sim.terrain.base import TerrainConfig
 
@@ -24,11 +25,11 @@ _API = ("from_config", "regenerate", "build", "height_at")
 def _check_class(cls: type, shown: str) -> None:
     config = getattr(cls, "Config", None)
     if not (isinstance(config, type) and issubclass(config, TerrainConfig)):
-        raise ValueError(f"terrain type {shown!r}: class {getattr(cls, '__name__', cls)!r} must set Config to a "
+        raise InputError(f"terrain type {shown!r}: class {getattr(cls, '__name__', cls)!r} must set Config to a "
                          "subclass of weaver_sandbox.sim.terrain.base.TerrainConfig")
     missing = [name for name in _API if not callable(getattr(cls, name, None))]
     if missing:
-        raise ValueError(f"terrain type {shown!r}: class {cls.__name__} lacks {', '.join(missing)}")
+        raise InputError(f"terrain type {shown!r}: class {cls.__name__} lacks {', '.join(missing)}")
 
 
 #: The built-in types: module ``weaver_sandbox.sim.terrain.<name>``, class ``<Name>Terrain``.

@@ -21,6 +21,7 @@ import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
+from weaver_sandbox.core.errors import MAX_CAUSE_CHARS, MAX_QUOTED_CHARS, InputError, one_line
 from weaver_sandbox.core.plugins import import_target
 from weaver_sandbox.studies.batch.spec import RunRecord, RunSpec, execute_run
 from weaver_sandbox.studies.batch.workers import WorkerPoolExecutor, init_worker
@@ -58,8 +59,9 @@ class SerialExecutor(cf.Executor):
         return future
 
 
-class PoolError(RuntimeError):
-    """A pool that cannot start (one line): the Dask extra is missing or its scheduler unreachable."""
+class PoolError(InputError):
+    """A pool that cannot start (one line): the Dask extra is missing or its scheduler unreachable --
+    bad input the user fixes (``key`` is ``--scheduler``)."""
 
 
 class DaskExtraMissing(PoolError):
@@ -108,15 +110,15 @@ def _dask_pool(scheduler: str, snapshots: Mapping[str, Mapping[str, str]]) -> Po
     try:
         from dask.distributed import Client
     except ImportError:
-        raise DaskExtraMissing("--scheduler needs the optional Dask dependency: "
-                               "pip install 'weaver-sandbox[dask]'") from None
+        raise DaskExtraMissing("needs the optional Dask dependency: pip install 'weaver-sandbox[dask]'",
+                               key="--scheduler") from None
     try:
         client = Client(scheduler, timeout="20s")
     except OSError as exc:  # unreachable (TimeoutError is an OSError)
-        raise PoolError(f"--scheduler {scheduler}: cannot connect: {exc}") from None
+        raise PoolError(f"cannot connect: {exc}", key=f"--scheduler {one_line(scheduler, MAX_QUOTED_CHARS)}") from None
     except (ValueError, TypeError) as exc:  # not an address: 'notaurl', 'tcp://host' without a port
-        raise PoolError(f"--scheduler {scheduler[:200]!r}: not a scheduler address such as tcp://host:8786 "
-                        f"({' '.join(str(exc).split())[:200]})") from None
+        raise PoolError(f"not a scheduler address such as tcp://host:8786 ({one_line(exc, MAX_CAUSE_CHARS)})",
+                        key=f"--scheduler {one_line(scheduler, MAX_CAUSE_CHARS)!r}") from None
     # every current and future worker restores the registrations before it runs anything
     client.register_worker_callbacks(functools.partial(restore_registrations, snapshots))
     n = sum(w.get("nthreads", 1) for w in client.scheduler_info().get("workers", {}).values())

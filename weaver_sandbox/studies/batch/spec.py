@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from weaver_sandbox.core.errors import InputError, one_line
 from weaver_sandbox.studies.batch.run_folder import controller_label, save_run
 
 #: The time series a :class:`RunRecord` keeps for analyses and plots (the full series is in the run's CSV).
@@ -23,7 +24,7 @@ KEPT_SERIES = ("t_s", "body_pos_m", "body_rpy_rad", "imu_roll_rad", "imu_pitch_r
                "foot_body_fk_m", "foot_world_m", "contact")
 
 
-class ExperimentInputError(ValueError):
+class ExperimentInputError(InputError):
     """Bad batch input (controller set, scenario, override, angle): one clear line."""
 
 
@@ -146,8 +147,7 @@ def check_repeats(option: str, n: int, minimum: int = 1, why: str = "") -> None:
     """:class:`ExperimentInputError` unless ``minimum <= n <=`` :data:`MAX_REPEATS`; checked before any
     run is planned (planning 10**20 repetitions would never end)."""
     if not minimum <= n <= MAX_REPEATS:
-        shown = str(n) if len(str(n)) <= 30 else str(n)[:27] + "..."
-        raise ExperimentInputError(f"{option} must be {minimum}..{MAX_REPEATS}{why}, got {shown}")
+        raise ExperimentInputError(f"{option} must be {minimum}..{MAX_REPEATS}{why}, got {one_line(n, 30)}")
 
 
 def check_specs(specs: Iterable[RunSpec]) -> None:

@@ -16,6 +16,7 @@ from weaver_sandbox.config.scenario import Scenario
 from weaver_sandbox.core.analysis.second_order import second_order_settling_time
 from weaver_sandbox.core.controllers.impedance import ImpedanceParams
 from weaver_sandbox.core.controllers.params import parse_params
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.impedance_model import ImpedanceModel
 from weaver_sandbox.core.kinematics import feet_in_body
 from weaver_sandbox.core.robot import GRAVITY_M_S2, N_LEGS, WEAVER, WeaverParams
@@ -36,13 +37,16 @@ _ROWS = ("t", "dz", "f", "st", "nf", "fk", "goal", "z", "tilt", "stance", "conta
 
 
 def bench_params(scenario: Scenario) -> ImpedanceParams:
-    """The impedance parameters of a bench scenario; ValueError unless its leg controller is ``impedance``."""
+    """The impedance parameters of a bench scenario; InputError unless its leg controller is ``impedance``."""
     if scenario.controller.leg != "impedance":
-        raise ValueError(f"the bridge needs controller.leg = impedance, the scenario has {scenario.controller.leg!r}")
+        raise InputError(f"the bridge needs controller.leg = impedance, the scenario has {scenario.controller.leg!r}",
+                         file=scenario.name)
     if scenario.controller.inclination:
-        raise ValueError("the bridge needs controller.inclination = false (the body must stay on the gait frame)")
+        raise InputError("the bridge needs controller.inclination = false (the body must stay on the gait frame)",
+                         file=scenario.name)
     if abs(scenario.command.forward_mps) + abs(scenario.command.lateral_mps) + abs(scenario.command.yaw_rate_deg_s):
-        raise ValueError("the bridge needs a standing robot: command.forward_mps, lateral_mps, yaw_rate_deg_s = 0")
+        raise InputError("the bridge needs a standing robot: command.forward_mps, lateral_mps, yaw_rate_deg_s = 0",
+                         file=scenario.name)
     return parse_params(ImpedanceParams, dict(scenario.controller.leg_params), owner="impedance")
 
 
@@ -117,9 +121,9 @@ def _bench_times(imp_params: ImpedanceParams, t0_s: float | None, window_s: floa
     t0 = auto_t0 if t0_s is None else float(t0_s)
     window = auto_window if window_s is None else float(window_s)
     if not (math.isfinite(t0) and t0 >= 2.0 * PRE_WINDOW_S):
-        raise ValueError(f"t0 must be >= {2 * PRE_WINDOW_S:g} s (a reference window precedes the step), got {t0}")
+        raise InputError(f"t0 must be >= {2 * PRE_WINDOW_S:g} s (a reference window precedes the step), got {t0}")
     if not (math.isfinite(window) and window >= 0.2):
-        raise ValueError(f"window must be >= 0.2 s, got {window}")
+        raise InputError(f"window must be >= 0.2 s, got {window}")
     return t0, window
 
 
@@ -177,7 +181,7 @@ def run_bench(scenario: Scenario, force_n: float = DEFAULT_FORCE_N, t0_s: float 
               window_s: float | None = None, params: WeaverParams = WEAVER) -> BenchRecord:
     """Simulate the bench: stand, add ``force_n / g`` of payload at the first tick >= t0, record."""
     if not (math.isfinite(force_n) and 0.0 < force_n <= MAX_FORCE_N):
-        raise ValueError(f"force_n must be in (0, {MAX_FORCE_N:g}] N, got {force_n}")
+        raise InputError(f"force_n must be in (0, {MAX_FORCE_N:g}] N, got {force_n}")
     t0, window = _bench_times(bench_params(scenario), t0_s, window_s)
     rngs = random_streams(scenario.seed)
     robot = build_simulation(scenario, rngs, params=params)

@@ -76,7 +76,8 @@ def _ascent(record: RunRecord) -> tuple[np.ndarray, np.ndarray, object]:
     sc = record.scenario
     terrain = sc.terrain
     if getattr(terrain, "type", None) != "slope":
-        raise ValueError(f"{sc.name}: the incline tests need a slope terrain, got {terrain.type!r}")
+        raise ExperimentInputError(f"the incline tests need a slope terrain, got {terrain.type!r}", file=sc.name,
+                                   key="terrain.type")
     ang = sc.start.yaw_rad + terrain.heading_rad
     return np.array([math.cos(ang), math.sin(ang)]), np.array([sc.start.x_m, sc.start.y_m]), terrain
 

@@ -8,11 +8,11 @@ rewrites that block, and a test checks the committed README against the committe
 
 from __future__ import annotations
 
-import json
 import subprocess
 from collections.abc import Mapping
 from pathlib import Path
 
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies.reproduce.markdown import verdict_md
 
@@ -23,7 +23,7 @@ MODES = ("quick", "full")
 REPO_ROOT = Path(__file__).resolve().parents[3]
 
 
-class ReadmeError(ValueError):
+class ReadmeError(InputError):
     """A README without the markers, or a record that cannot stand in the README."""
 
 
@@ -62,12 +62,10 @@ def write_record(analysis: Mapping, root: Path = REPO_ROOT) -> Path:
 
 def load_records(root: Path = REPO_ROOT) -> dict[str, dict]:
     """mode -> committed record, for the modes that have one."""
-    out = {}
-    for mode in MODES:
-        p = record_path(mode, root)
-        if p.is_file():
-            out[mode] = json.loads(p.read_text())
-    return out
+    from weaver_sandbox.studies.converge.readme import load_json
+
+    records = {mode: load_json(record_path(mode, root)) for mode in MODES}
+    return {mode: rec for mode, rec in records.items() if rec is not None}
 
 
 def _heading(mode: str, rec: Mapping) -> str:

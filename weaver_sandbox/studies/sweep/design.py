@@ -78,17 +78,17 @@ def _grid_points(spec: SweepFile) -> list[dict[str, Any]]:
 
 def _read_yaml(path: Path) -> dict:
     """The sweep file's mapping, read by the one strict loader (:mod:`weaver_sandbox.config.loader`)."""
-    from weaver_sandbox.config.loader import format_problems, read_yaml_mapping
+    from weaver_sandbox.config.loader import read_yaml_mapping
 
     return read_yaml_mapping(path, what="sweep settings (base, grid, seeds, metrics, ...)",
-                             error=lambda file, problems: SweepError(format_problems(file, problems, limit=1)))
+                             error=lambda file, problems: fail(file, *problems[0]))
 
 
 def _problem(path: Path, exc: ValidationError, data: dict) -> SweepError:
     """The first problem of a sweep file's validation error, by the one formatter (:mod:`config.errors`)."""
-    from weaver_sandbox.config.errors import format_validation_error
+    from weaver_sandbox.config.errors import validation_problems
 
-    return SweepError(format_validation_error(str(path), exc, data, SweepFile, limit=1))
+    return fail(str(path), *validation_problems(exc, data, SweepFile)[0])
 
 
 def load_sweep(path: str | os.PathLike, *, check_controllers: bool = True, import_files: bool = True) -> Sweep:

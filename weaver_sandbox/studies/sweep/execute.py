@@ -9,12 +9,13 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from weaver_sandbox.core.errors import one_line
 from weaver_sandbox.io.outdir import Report, claimed_folder
 from weaver_sandbox.io.results import atomic_write_json
 from weaver_sandbox.studies.batch import Pool, completed, make_pool
 from weaver_sandbox.studies.sweep.aggregate import aggregate
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun
-from weaver_sandbox.studies.sweep.model import SweepError, one_line
+from weaver_sandbox.studies.sweep.model import SweepError
 from weaver_sandbox.studies.sweep.records import (
     broken_files,
     count_stale,

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from weaver_sandbox.core.errors import MAX_QUOTED_CHARS, InputError, one_line
 from weaver_sandbox.core.metrics import SUMMARY_KEYS
 
 #: Metrics aggregated when the sweep file names none.
@@ -24,7 +25,7 @@ Scalar = bool | int | float | str | None  # None: a key the scenario allows to b
 Value = Scalar | list[Scalar]
 
 
-class SweepError(ValueError):
+class SweepError(InputError):
     """Bad sweep input; ``str()`` is one line ``FILE: KEY: PROBLEM``."""
 
 
@@ -35,17 +36,10 @@ MAX_KEY_CHARS = 200
 MAX_DESCRIPTION_CHARS = 4000
 
 
-def one_line(problem: str, limit: int | None = None) -> str:
-    """``problem`` with its whitespace (newlines included) collapsed to single spaces, clipped to
-    ``limit`` characters (``...``) if given."""
-    flat = " ".join(str(problem).split())
-    return flat if limit is None or len(flat) <= limit else flat[: limit - 3] + "..."
-
-
 def fail(path: Path | str, key: str, problem: str) -> SweepError:
     """The :class:`SweepError` ``PATH: KEY: PROBLEM`` (``PATH: PROBLEM`` without a key), every part bounded."""
-    shown, problem = one_line(path, MAX_KEY_CHARS), one_line(problem, MAX_PROBLEM_CHARS)
-    return SweepError(f"{shown}: {one_line(key, MAX_KEY_CHARS)}: {problem}" if key else f"{shown}: {problem}")
+    return SweepError(one_line(problem, MAX_PROBLEM_CHARS), file=one_line(path, MAX_KEY_CHARS),
+                      key=one_line(key, MAX_KEY_CHARS))
 
 
 class _Strict(BaseModel):
@@ -211,5 +205,5 @@ class SweepFile(_Strict):
 
 def _check_key(key: str) -> None:
     if not _KEY_RE.match(key):
-        raise ValueError(f"bad key {one_line(repr(key), 80)} "
+        raise ValueError(f"bad key {one_line(repr(key), MAX_QUOTED_CHARS)} "
                          "(dotted scenario keys like controller.leg_params.omega0_rad_s)")
