@@ -42,3 +42,7 @@ def forget_handled_interrupt() -> None:
         ctypes.pythonapi.PyRun_SimpleString(b"pass")
     except (AttributeError, OSError):
         pass
+
+
+if __name__ == "__main__":  # ``python -m weaver_sandbox.entry`` is the ``weaver`` command too
+    main()
