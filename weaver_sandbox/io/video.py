@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from weaver_sandbox.core import paper
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.io.outfile import file_problem, short
 
 #: Smallest and largest frame side, pixels.
@@ -38,7 +39,7 @@ FORMATS = (".gif", ".mp4")
 _TMP_STEM_MAX = 120
 
 
-class VideoPathError(ValueError):
+class VideoPathError(InputError):
     """A --video path that must not be written (one line, naming the path and the problem)."""
 
 
@@ -120,10 +121,10 @@ class VideoRecorder:
         self.overwrite = bool(overwrite)  # False: save() never replaces a file that appeared at ``path``
         suffix = self.path.suffix.lower()
         if suffix not in FORMATS:
-            raise ValueError(f"video file {self.path}: unsupported format {suffix or '(none)'!r}; use .gif or .mp4")
+            raise VideoPathError(f"video file {self.path}: unsupported format {suffix or '(none)'!r}; use .gif or .mp4")
         if suffix == ".mp4" and not _have_ffmpeg():
-            raise ValueError(f"video file {self.path}: MP4 needs the imageio-ffmpeg package (pip install "
-                             "-e \".[video]\", it bundles ffmpeg); or write a .gif instead")
+            raise VideoPathError(f"video file {self.path}: MP4 needs the imageio-ffmpeg package (pip install "
+                                 "-e \".[video]\", it bundles ffmpeg); or write a .gif instead")
         if not (isinstance(every, int) and every >= 1):
             raise ValueError(f"every must be an integer >= 1, got {every!r}")
         if not (MIN_SIDE_PX <= width <= MAX_SIDE_PX and MIN_SIDE_PX <= height <= MAX_SIDE_PX):

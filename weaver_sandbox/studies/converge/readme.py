@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from weaver_sandbox.core import paper
+from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 from weaver_sandbox.studies import batch as bx
 
@@ -26,7 +27,13 @@ def study_path(root: Path, name: str = "converge.json") -> Path:
 
 
 def load_json(path: Path) -> dict | None:
-    return json.loads(path.read_text()) if path.is_file() else None
+    """The committed JSON record at ``path``, None if there is none; InputError if it is not JSON."""
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError(f"not a JSON record: {exc}", file=str(path)) from None
 
 
 def _pct(v) -> str:
