@@ -12,7 +12,7 @@ from weaver_sandbox.core.controllers import (
     registry,
     stack_from_scenario,
 )
-from weaver_sandbox.core.controllers.params import param_defaults
+from weaver_sandbox.core.params import param_defaults
 from weaver_sandbox.core.estimation import static_load_shares
 from weaver_sandbox.core.gait import nominal_feet_body
 from weaver_sandbox.core.interface import Observation

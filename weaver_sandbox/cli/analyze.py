@@ -163,7 +163,7 @@ def plugin_models(controller: str, items) -> list:
     """The ImpedanceModel(s) leg plug-in ``controller`` can run with ``--param`` items: every stiffness
     of its schedule (Params with ``reachable_stiffness_n_per_m`` and ``model(c)``) or its one ``model()``."""
     from weaver_sandbox.core.controllers import registry
-    from weaver_sandbox.core.controllers.params import parse_params
+    from weaver_sandbox.core.params import parse_params
 
     try:
         cls = registry.load(controller)

@@ -1,7 +1,7 @@
 """The scenario's ``controller`` section: which leg and posture plug-ins run, with their parameters.
 
 The parameters stay plain dicts (picklable for worker processes), but are checked at load time
-against the plug-in's ``Params`` dataclass (:func:`weaver_sandbox.core.controllers.params.parse_params`),
+against the plug-in's ``Params`` dataclass (:func:`weaver_sandbox.core.params.parse_params`),
 so an unknown or mistyped parameter fails with the file and ``controller.leg_params.KEY``. A leg
 plug-in in a file of the user's is imported (and its parameters checked) only when the validation
 may import files (:func:`weaver_sandbox.config.trust.deferred`): validation alone leaves it unread.
@@ -27,7 +27,7 @@ def _error(loc: tuple[str, ...], value: Any, message: str) -> InitErrorDetails:
 
 def _param_errors(params_cls: type, given: Mapping[str, Any], field: str, owner: str) -> list[InitErrorDetails]:
     """Errors of ``given`` against a plug-in's Params dataclass, each at ``(field, key)``."""
-    from weaver_sandbox.core.controllers.params import param_defaults, parse_params
+    from weaver_sandbox.core.params import param_defaults, parse_params
 
     allowed = sorted(param_defaults(params_cls))
     errors = []

@@ -28,11 +28,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
+from annotated_types import Ge, Gt, Interval
 
-from weaver_sandbox.core.controllers.impedance import CONSTANT_PRESTRESS, ImpedanceLegController, ImpedanceParams
-from weaver_sandbox.core.controllers.legik import TIBIA_CHOICES
+from weaver_sandbox.core.controllers.impedance import (
+    CONSTANT_PRESTRESS,
+    GravityCompensation,
+    ImpedanceLegController,
+    ImpedanceParams,
+)
+from weaver_sandbox.core.controllers.legik import Tibia
 from weaver_sandbox.core.controllers.protocol import LEG, LegCommand, LegContext
 from weaver_sandbox.core.estimation import LowPass, fit_plane
 from weaver_sandbox.core.impedance_model import DEFAULT_TIME_SCALE, ImpedanceModel
@@ -40,6 +47,7 @@ from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import TIBIA_UP, rotation_rpy
 from weaver_sandbox.core.metrics.roughness import roughness_ra_m
 from weaver_sandbox.core.paper import IMPEDANCE_DAMPING_RATIO, IMPEDANCE_OMEGA0_RAD_S, IMPEDANCE_STIFFNESS_N_PER_M
+from weaver_sandbox.core.params import Param, check_declared
 from weaver_sandbox.core.robot import N_LEGS, WeaverParams
 
 #: Stiff bound: 4x the servo position loop's own spring along z2 at the nominal stance (4.79 kN/m at
@@ -65,24 +73,28 @@ class AdaptiveImpedanceParams:
       ``impedance`` plug-in's, held over the schedule.
     """
 
-    c_soft_n_per_m: float = IMPEDANCE_STIFFNESS_N_PER_M
-    c_stiff_n_per_m: float = DEFAULT_C_STIFF_N_PER_M
-    ra_soft_m: float = 0.002
-    ra_stiff_m: float = 0.001
-    incline_soft_deg: float = 10.0
-    incline_stiff_deg: float = 5.0
-    soften_rate_per_s: float = 1.5
-    stiffen_rate_per_s: float = 0.5
-    filter_tau_s: float = 1.0
-    load_fraction: float = 0.25
-    start: str = "measure"
-    omega0_rad_s: float = IMPEDANCE_OMEGA0_RAD_S
-    damping_ratio: float = IMPEDANCE_DAMPING_RATIO
-    time_scale: float = DEFAULT_TIME_SCALE
-    gravity_compensation: str = CONSTANT_PRESTRESS
-    tibia: str = TIBIA_UP
+    c_soft_n_per_m: Annotated[float, Gt(0), Param("N/m", "soft bound of c_virt")] = IMPEDANCE_STIFFNESS_N_PER_M
+    c_stiff_n_per_m: Annotated[float, Gt(0), Param("N/m", "stiff bound of c_virt (> c_soft)")] = DEFAULT_C_STIFF_N_PER_M
+    ra_soft_m: Annotated[float, Gt(0), Param("m", "roughness R_a above which the schedule softens")] = 0.002
+    ra_stiff_m: Annotated[float, Gt(0), Param("m", "R_a below which it may stiffen (< ra_soft)")] = 0.001
+    incline_soft_deg: Annotated[float, Interval(gt=0, lt=90),
+                                Param("deg", "estimated inclination above which it softens")] = 10.0
+    incline_stiff_deg: Annotated[float, Interval(gt=0, lt=90),
+                                 Param("deg", "inclination below which it may stiffen (< incline_soft)")] = 5.0
+    soften_rate_per_s: Annotated[float, Gt(0), Param("1/s", "largest |d ln c / dt| toward c_soft")] = 1.5
+    stiffen_rate_per_s: Annotated[float, Gt(0), Param("1/s", "largest |d ln c / dt| toward c_stiff")] = 0.5
+    filter_tau_s: Annotated[float, Gt(0), Param("s", "low-pass time constant of the ground normal and R_a")] = 1.0
+    load_fraction: Annotated[float, Interval(ge=0, lt=1),
+                             Param("-", "share of weight / 6 a stance foot needs to count as loaded")] = 0.25
+    start: Annotated[Literal["measure", "stiff", "soft"], Param("-", "initial mode")] = "measure"
+    omega0_rad_s: Annotated[float, Gt(0), Param("rad/s", "as the impedance plug-in's")] = IMPEDANCE_OMEGA0_RAD_S
+    damping_ratio: Annotated[float, Ge(0), Param("-", "as the impedance plug-in's")] = IMPEDANCE_DAMPING_RATIO
+    time_scale: Annotated[float, Gt(0), Param("-", "as the impedance plug-in's")] = DEFAULT_TIME_SCALE
+    gravity_compensation: Annotated[GravityCompensation, Param("-", "as the impedance plug-in's")] = CONSTANT_PRESTRESS
+    tibia: Tibia = TIBIA_UP
 
     def __post_init__(self) -> None:
+        check_declared(self)
         if not 0 < self.c_soft_n_per_m < self.c_stiff_n_per_m < math.inf:
             raise ValueError(f"need 0 < c_soft_n_per_m < c_stiff_n_per_m < inf, got {self.c_soft_n_per_m} "
                              f"and {self.c_stiff_n_per_m}")
@@ -92,15 +104,6 @@ class AdaptiveImpedanceParams:
         if not 0 < self.incline_stiff_deg < self.incline_soft_deg < 90:
             raise ValueError(f"need 0 < incline_stiff_deg < incline_soft_deg < 90, got {self.incline_stiff_deg} "
                              f"and {self.incline_soft_deg}")
-        for name in ("soften_rate_per_s", "stiffen_rate_per_s", "filter_tau_s"):
-            if not 0 < getattr(self, name) < math.inf:
-                raise ValueError(f"{name} must be > 0 and finite, got {getattr(self, name)}")
-        if not 0 <= self.load_fraction < 1:
-            raise ValueError(f"load_fraction must be in [0, 1), got {self.load_fraction}")
-        if self.start not in ("measure", STIFF, SOFT):
-            raise ValueError(f"start must be 'measure', 'stiff' or 'soft', got {self.start!r}")
-        if self.tibia not in TIBIA_CHOICES:
-            raise ValueError(f"tibia must be one of {TIBIA_CHOICES}, got {self.tibia!r}")
         self.impedance_params(self.c_stiff_n_per_m)  # omega0, D, time scale, compensation checked there
 
     def impedance_params(self, c_n_per_m: float) -> ImpedanceParams:

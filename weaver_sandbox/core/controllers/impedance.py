@@ -21,21 +21,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
+from annotated_types import Ge, Gt, Interval
 
-from weaver_sandbox.core.controllers.legik import TIBIA_CHOICES, LegIK
+from weaver_sandbox.core.controllers.legik import LegIK, Tibia
 from weaver_sandbox.core.controllers.protocol import LEG, LegCommand, LegContext
 from weaver_sandbox.core.estimation import LowPass, foot_forces_coxa, static_load_shares
 from weaver_sandbox.core.impedance_model import DEFAULT_TIME_SCALE, ImpedanceModel, clamped_rk4_step
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import TIBIA_UP
 from weaver_sandbox.core.paper import IMPEDANCE_DAMPING_RATIO, IMPEDANCE_OMEGA0_RAD_S, IMPEDANCE_STIFFNESS_N_PER_M
+from weaver_sandbox.core.params import Param, check_declared
 from weaver_sandbox.core.robot import N_LEGS, WeaverParams
 
 #: Named gravity compensations (why the default: docs/decisions.md).
 CONSTANT_PRESTRESS, STATIC_SHARE, NO_COMPENSATION = "constant_prestress", "static_share", "none"
 GRAVITY_COMPENSATIONS = (CONSTANT_PRESTRESS, STATIC_SHARE, NO_COMPENSATION)
+GravityCompensation = Literal["constant_prestress", "static_share", "none"]
 #: Relative tolerance within which given omega0/D count as the ones m and b imply.
 _MB_RTOL = 1e-9
 
@@ -44,48 +48,33 @@ _MB_RTOL = 1e-9
 class ImpedanceParams:
     """Impedance plug-in parameters (SI units; omega0 and m, b on the virtual clock), see the module docstring."""
 
-    c_virt_n_per_m: float = IMPEDANCE_STIFFNESS_N_PER_M
-    omega0_rad_s: float = IMPEDANCE_OMEGA0_RAD_S
-    damping_ratio: float = IMPEDANCE_DAMPING_RATIO
-    m_virt_kg: float | None = None
-    b_virt_n_s_per_m: float | None = None
-    time_scale: float = DEFAULT_TIME_SCALE
-    gravity_compensation: str = CONSTANT_PRESTRESS
-    load_transfer_tau_s: float = 0.05
-    force_filter_tau_s: float = 0.0
-    force_damping_m: float = 0.0
-    max_retraction_m: float = 0.06
-    max_extension_m: float = 0.04
-    obstacle_force_threshold_n: float = 10.0
-    obstacle_extra_height_m: float = 0.02
-    obstacle_detect_max_progress: float = 0.8
-    obstacle_liftoff_fraction: float = 0.25
-    leg_weight_compensation: bool = True
-    tibia: str = TIBIA_UP
+    c_virt_n_per_m: Annotated[float, Gt(0), Param("N/m", "virtual stiffness c along z2")] = \
+        IMPEDANCE_STIFFNESS_N_PER_M
+    omega0_rad_s: Annotated[float, Gt(0), Param("rad/s", "natural frequency on the virtual clock")] = \
+        IMPEDANCE_OMEGA0_RAD_S
+    damping_ratio: Annotated[float, Ge(0), Param("-", "damping ratio D")] = IMPEDANCE_DAMPING_RATIO
+    m_virt_kg: Annotated[float | None, Gt(0), Param("kg", "virtual mass m (with b, instead of omega0, D)")] = None
+    b_virt_n_s_per_m: Annotated[float | None, Ge(0),
+                                Param("N s/m", "virtual damping b (with m, instead of omega0, D)")] = None
+    time_scale: Annotated[float, Gt(0), Param("-", "virtual s per real s")] = DEFAULT_TIME_SCALE
+    gravity_compensation: Annotated[GravityCompensation, Param("-", "pre-stress S cancelled")] = CONSTANT_PRESTRESS
+    load_transfer_tau_s: Annotated[float, Ge(0), Param("s", "time constant of the static-share pre-stress")] = 0.05
+    force_filter_tau_s: Annotated[float, Ge(0), Param("s", "low-pass of the foot force (0: none)")] = 0.0
+    force_damping_m: Annotated[float, Ge(0), Param("m", "force-rate damping length")] = 0.0
+    max_retraction_m: Annotated[float, Ge(0), Param("m", "largest dz upward (clamp)")] = 0.06
+    max_extension_m: Annotated[float, Ge(0), Param("m", "largest dz downward (clamp)")] = 0.04
+    obstacle_force_threshold_n: Annotated[float, Ge(0), Param("N", "swing tangential force that means obstacle")] = 10.0
+    obstacle_extra_height_m: Annotated[float, Ge(0), Param("m", "extra step height asked on an obstacle")] = 0.02
+    obstacle_detect_max_progress: Annotated[float, Interval(ge=0, le=1),
+                                            Param("-", "swing progress after which no obstacle is detected")] = 0.8
+    obstacle_liftoff_fraction: Annotated[float, Interval(ge=0, le=1),
+                                         Param("-", "swing progress before which a foot counts as grounded")] = 0.25
+    leg_weight_compensation: Annotated[bool, Param("-", "subtract the leg's own weight from the force estimate")] = True
+    tibia: Tibia = TIBIA_UP
 
     def __post_init__(self) -> None:
-        if not self.omega0_rad_s > 0:
-            raise ValueError(f"omega0_rad_s must be > 0, got {self.omega0_rad_s}")
-        if not self.damping_ratio >= 0:
-            raise ValueError(f"damping_ratio must be >= 0, got {self.damping_ratio}")
-        if not 0 < self.c_virt_n_per_m < float("inf"):
-            raise ValueError(f"c_virt_n_per_m must be > 0, got {self.c_virt_n_per_m}")
+        check_declared(self)
         self._resolve_mass_damping()
-        if not self.time_scale > 0:
-            raise ValueError(f"time_scale must be > 0, got {self.time_scale}")
-        for name in ("load_transfer_tau_s", "force_filter_tau_s", "force_damping_m", "max_retraction_m",
-                     "max_extension_m", "obstacle_force_threshold_n", "obstacle_extra_height_m"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if self.gravity_compensation not in GRAVITY_COMPENSATIONS:
-            raise ValueError(f"gravity_compensation must be one of {GRAVITY_COMPENSATIONS}, "
-                             f"got {self.gravity_compensation!r}")
-        if not 0.0 <= self.obstacle_detect_max_progress <= 1.0:
-            raise ValueError(f"obstacle_detect_max_progress must be in [0, 1], got {self.obstacle_detect_max_progress}")
-        if not 0.0 <= self.obstacle_liftoff_fraction <= 1.0:
-            raise ValueError(f"obstacle_liftoff_fraction must be in [0, 1], got {self.obstacle_liftoff_fraction}")
-        if self.tibia not in TIBIA_CHOICES:
-            raise ValueError(f"tibia must be one of {TIBIA_CHOICES}, got {self.tibia!r}")
 
     def _resolve_mass_damping(self) -> None:
         """Check that m and b come together and instead of omega0 and D; then show the omega0 and D they imply.
@@ -97,8 +86,6 @@ class ImpedanceParams:
             return
         if any(v is None for v in mb):
             raise ValueError("give both m_virt_kg and b_virt_n_s_per_m (or neither)")
-        if not (self.m_virt_kg > 0 and self.b_virt_n_s_per_m >= 0):
-            raise ValueError("m_virt_kg must be > 0 and b_virt_n_s_per_m >= 0")
         implied = ImpedanceModel.from_mbc(self.m_virt_kg, self.b_virt_n_s_per_m, self.c_virt_n_per_m)
         pairs = ((self.omega0_rad_s, IMPEDANCE_OMEGA0_RAD_S, implied.omega0_virtual_rad_s),
                  (self.damping_ratio, IMPEDANCE_DAMPING_RATIO, implied.damping_ratio))

@@ -48,14 +48,18 @@ estimate is held.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
+from annotated_types import Ge, Gt, Interval
 
 from weaver_sandbox.core.controllers.protocol import POSTURE, BodyPose
 from weaver_sandbox.core.estimation import LowPass, ground_inclination, rotvec_to_matrix, vector_norm
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.paper import INCLINATION_K_1, INCLINATION_K_2
+from weaver_sandbox.core.params import Param, check_declared
 from weaver_sandbox.core.robot import WeaverParams
 
 
@@ -69,32 +73,26 @@ def rot_y(a: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
+#: A gain of eqs. (16)-(18).
+Gain = Annotated[float, Interval(ge=0, le=1), Param("-", "inclination gain of eq. 16 (k_1) or eq. 18 (k_2)")]
+
+
 @dataclass(frozen=True)
 class InclinationParams:
     """Gains k_p1, k_r1 (eq. 16, paper 0.35) and k_p2, k_r2 (eq. 18, paper 0.75), all in [0, 1]."""
 
-    k_p1: float = INCLINATION_K_1
-    k_r1: float = INCLINATION_K_1
-    k_p2: float = INCLINATION_K_2
-    k_r2: float = INCLINATION_K_2
-    body_height_m: float | None = None
-    filter_tau_s: float = 0.5
-    max_rate_rad_s: float = 0.5
-    max_inclination_rad: float = 1.3090  # 75 deg
+    k_p1: Gain = INCLINATION_K_1
+    k_r1: Gain = INCLINATION_K_1
+    k_p2: Gain = INCLINATION_K_2
+    k_r2: Gain = INCLINATION_K_2
+    body_height_m: Annotated[float | None, Gt(0), Param("m", "body height h of eq. 17 (null: the robot's)")] = None
+    filter_tau_s: Annotated[float, Ge(0), Param("s", "low-pass time constant of the IMU inclination")] = 0.5
+    max_rate_rad_s: Annotated[float, Gt(0), Param("rad/s", "largest rate of the commanded inclination")] = 0.5
+    max_inclination_rad: Annotated[float, Interval(gt=0, lt=math.pi / 2),
+                                   Param("rad", "largest inclination followed")] = 1.3090  # 75 deg
 
     def __post_init__(self) -> None:
-        for name in ("k_p1", "k_r1", "k_p2", "k_r2"):
-            v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1], got {v}")
-        if self.body_height_m is not None and not self.body_height_m > 0:
-            raise ValueError(f"body_height_m must be > 0, got {self.body_height_m}")
-        if not self.filter_tau_s >= 0:
-            raise ValueError(f"filter_tau_s must be >= 0, got {self.filter_tau_s}")
-        if not self.max_rate_rad_s > 0:
-            raise ValueError(f"max_rate_rad_s must be > 0, got {self.max_rate_rad_s}")
-        if not 0 < self.max_inclination_rad < np.pi / 2:
-            raise ValueError(f"max_inclination_rad must be in (0, pi/2), got {self.max_inclination_rad}")
+        check_declared(self)
 
 
 def desired_pose(q_inc_r: float, q_inc_p: float, params: InclinationParams, body_height_m: float) -> BodyPose:

@@ -9,20 +9,24 @@ previous goal. Goals are finally clipped to the joint limits.
 
 from __future__ import annotations
 
+from typing import Annotated, Literal
+
 import numpy as np
 
 from weaver_sandbox.core.kinematics import TIBIA_DOWN, TIBIA_UP, inverse_kinematics_direction
+from weaver_sandbox.core.params import Param
 from weaver_sandbox.core.robot import N_LEGS, WeaverParams
 
 TIBIA_CHOICES = (TIBIA_UP, TIBIA_DOWN)
+#: The IK branch parameter of every leg plug-in (declared once): "up" (knee above the femur-tarsus
+#: line, the standing pose) or "down".
+Tibia = Annotated[Literal["up", "down"], Param("-", 'IK branch: "up" (knee above the femur-tarsus line) or "down"')]
 
 
 class LegIK:
     """Vectorised IK with fallback. ``solve(p2, dir2)`` -> (q (6, 5) rad, ok (6,) bool)."""
 
     def __init__(self, robot: WeaverParams, tibia: str = TIBIA_UP, bisection_steps: int = 8):
-        if tibia not in TIBIA_CHOICES:
-            raise ValueError(f"tibia must be one of {TIBIA_CHOICES}, got {tibia!r}")
         self.robot = robot
         self.tibia = tibia
         self.steps = int(bisection_steps)

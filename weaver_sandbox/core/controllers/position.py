@@ -11,22 +11,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from weaver_sandbox.core.controllers.legik import TIBIA_CHOICES, LegIK
+from weaver_sandbox.core.controllers.legik import LegIK, Tibia
 from weaver_sandbox.core.controllers.protocol import LEG, LegCommand, LegContext
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import TIBIA_UP
+from weaver_sandbox.core.params import check_declared
 from weaver_sandbox.core.robot import WeaverParams
 
 
 @dataclass(frozen=True)
 class PositionParams:
-    """``tibia``: IK branch, "up" (knee above the femur-tarsus line, the standing pose) or "down"."""
+    """The position plug-in's one parameter: the IK branch."""
 
-    tibia: str = TIBIA_UP
+    tibia: Tibia = TIBIA_UP
 
     def __post_init__(self) -> None:
-        if self.tibia not in TIBIA_CHOICES:
-            raise ValueError(f"tibia must be one of {TIBIA_CHOICES}, got {self.tibia!r}")
+        check_declared(self)
 
 
 class PositionLegController:

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from weaver_sandbox.core.controllers.params import param_defaults, parse_params
 from weaver_sandbox.core.controllers.protocol import KINDS
+from weaver_sandbox.core.params import param_defaults, parse_params
 from weaver_sandbox.core.plugins import PluginRegistry
 from weaver_sandbox.core.robot import WEAVER, WeaverParams
 

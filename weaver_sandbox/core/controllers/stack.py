@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 
 from weaver_sandbox.core.controllers import registry
-from weaver_sandbox.core.controllers.params import parse_params
 from weaver_sandbox.core.controllers.protocol import (
     LEG,
     POSTURE,
@@ -36,6 +35,7 @@ from weaver_sandbox.core.estimation import up_in_body
 from weaver_sandbox.core.gait import GaitEngine, GaitParams, VelocityCommand
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import body_from_coxa, forward_kinematics
+from weaver_sandbox.core.params import parse_params
 from weaver_sandbox.core.robot import N_JOINTS, N_LEGS, WEAVER, WeaverParams
 
 CommandLike = VelocityCommand | tuple | list | np.ndarray | Mapping | Callable[[float], Any] | None

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from weaver_sandbox.core.controllers.params import parse_params
+from weaver_sandbox.core.params import parse_params
 from weaver_sandbox.core.plugins import PluginRegistry
 
 

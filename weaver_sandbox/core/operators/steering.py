@@ -7,10 +7,13 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
+from annotated_types import Ge, Gt
 
 from weaver_sandbox.core.operators.protocol import CourseLine, PlanarPose, wrap_angle
+from weaver_sandbox.core.params import Param, check_declared
 
 
 @dataclass(frozen=True)
@@ -24,23 +27,17 @@ class SteeringParams:
     the joystick's yaw-rate range and how fast a thumb moves it.
     """
 
-    reaction_time_s: float = 0.25
-    heading_gain_1_s: float = 0.8
-    lookahead_m: float = 0.6
-    max_intercept_deg: float = 30.0
-    deadband_deg: float = 2.0
-    deadband_m: float = 0.03
-    max_yaw_rate_deg_s: float = 15.0
-    max_yaw_accel_deg_s2: float = 30.0
+    reaction_time_s: Annotated[float, Ge(0), Param("s", "delay between seeing a pose and acting on it")] = 0.25
+    heading_gain_1_s: Annotated[float, Gt(0), Param("1/s", "yaw rate per rad of heading error")] = 0.8
+    lookahead_m: Annotated[float, Gt(0), Param("m", "distance ahead on the course line aimed at")] = 0.6
+    max_intercept_deg: Annotated[float, Gt(0), Param("deg", "largest heading offset to return to the line")] = 30.0
+    deadband_deg: Annotated[float, Ge(0), Param("deg", "heading error too small to correct")] = 2.0
+    deadband_m: Annotated[float, Ge(0), Param("m", "lateral error too small to correct")] = 0.03
+    max_yaw_rate_deg_s: Annotated[float, Gt(0), Param("deg/s", "the joystick's yaw-rate range")] = 15.0
+    max_yaw_accel_deg_s2: Annotated[float, Gt(0), Param("deg/s^2", "how fast a thumb moves the yaw rate")] = 30.0
 
     def __post_init__(self) -> None:
-        for name in ("heading_gain_1_s", "lookahead_m", "max_intercept_deg", "max_yaw_rate_deg_s",
-                     "max_yaw_accel_deg_s2"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        for name in ("reaction_time_s", "deadband_deg", "deadband_m"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        check_declared(self)
 
 
 class PassThrough:
