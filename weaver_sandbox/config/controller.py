@@ -16,8 +16,9 @@ from pydantic import Field, ValidationError, ValidationInfo, field_validator, mo
 from pydantic_core import InitErrorDetails
 
 from weaver_sandbox.config.errors import allowed_hint
-from weaver_sandbox.config.sections import StrictModel, finite_tree
+from weaver_sandbox.config.sections import finite_tree
 from weaver_sandbox.config.trust import deferred, is_file_plugin
+from weaver_sandbox.core.params import StrictModel
 from weaver_sandbox.core.plugins import quoted
 
 

@@ -42,11 +42,11 @@ from weaver_sandbox.config.sections import (
     Sim,
     Spread,
     Start,
-    StrictModel,
     Termination,
     finite_tree,
 )
 from weaver_sandbox.config.trust import deferred, is_file_plugin, place_plugins
+from weaver_sandbox.core.params import STRICT, StrictModel
 from weaver_sandbox.sim.terrain import registry as terrains
 from weaver_sandbox.sim.terrain.base import TerrainConfig
 from weaver_sandbox.sim.terrain.flat import FlatTerrainConfig
@@ -67,7 +67,7 @@ class UncheckedTerrainConfig(TerrainConfig):
     """The terrain section of a plug-in file type, kept as written (finite values only) while the file is
     not imported; its own ``Config`` validates it when a run is built."""
 
-    model_config = ConfigDict(extra="allow", strict=True, allow_inf_nan=False, frozen=True)
+    model_config = ConfigDict(**{**STRICT, "extra": "allow"})  # the strict settings, but extra keys kept
 
     def model_post_init(self, context: Any) -> None:
         finite_tree(self.model_extra or {})

@@ -11,16 +11,10 @@ import math
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from weaver_sandbox.config.loader import show_value
-
-
-class StrictModel(BaseModel):
-    """Strict base: unknown keys rejected, no type coercion (an int is accepted for a float),
-    NaN and inf rejected, immutable after validation."""
-
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
+from weaver_sandbox.core.params import StrictModel
 
 
 def finite_tree(value: Any, path: str = "") -> None:

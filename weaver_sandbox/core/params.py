@@ -11,7 +11,9 @@ Both are validated by pydantic under :data:`STRICT`; the scenario-key reference 
 controllers`` listing are generated from :func:`param_specs`.
 
 Ints for floats: strict mode accepts an int where a float is declared (``800`` for 800.0 N/m) and
-nothing else (no strings for numbers, no bools for numbers, no NaN or inf); that is the only coercion.
+nothing else (no strings for numbers, no bools for numbers, no NaN or inf). A YAML list where a tuple
+is declared is taken as that tuple (:data:`FloatPair`, and :func:`parse_params` for Params tuples).
+These two are the only coercions.
 """
 
 from __future__ import annotations
@@ -21,10 +23,10 @@ import types
 import typing
 from collections.abc import Mapping
 from functools import cache
-from typing import Any, Literal, NamedTuple
+from typing import Annotated, Any, Literal, NamedTuple
 
 import annotated_types as at
-from pydantic import BaseModel, ConfigDict, TypeAdapter, ValidationError
+from pydantic import BaseModel, BeforeValidator, ConfigDict, TypeAdapter, ValidationError
 
 #: The strict settings of every model and every parameter (declared once).
 STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
@@ -34,6 +36,14 @@ class StrictModel(BaseModel):
     """Base of every file model: unknown keys, coercions, NaN/inf and mutation are refused."""
 
     model_config = STRICT
+
+
+def _list_as_tuple(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
+#: A (low, high) pair of numbers, written as a two-element YAML list.
+FloatPair = Annotated[tuple[float, float], BeforeValidator(_list_as_tuple)]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -15,8 +15,9 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
+from weaver_sandbox.core.params import FloatPair, StrictModel
 from weaver_sandbox.core.robot import JOINT_NAMES, N_LEGS, SERVOS, WEAVER, ServoSpec
 from weaver_sandbox.hardware import protocol as pr
 
@@ -28,12 +29,7 @@ class HardwareConfigError(ValueError):
     """A bad hardware config; the message names the file, the key and the problem."""
 
 
-class _Strict(BaseModel):
-    #: Unknown keys and non-finite numbers (``.inf``, ``.nan``: NaN torques, limits that never trip) are errors.
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-class JointServo(_Strict):
+class JointServo(StrictModel):
     """One joint's servo: bus ID, mounting direction (+1/-1) and zero offset (ticks)."""
 
     id: int = Field(ge=0, le=pr.MAX_ID)
@@ -46,7 +42,7 @@ def _default_leg(leg_number: int) -> dict[str, JointServo]:
     return {name: JointServo(id=10 * leg_number + j + 1) for j, name in enumerate(JOINT_NAMES)}
 
 
-class ServoType(_Strict):
+class ServoType(StrictModel):
     """Per servo type: the model number checked at ping and the torque gain of M = k_C I (Nm/A)."""
 
     model_number: int = Field(ge=0, le=0xFFFF)
@@ -62,7 +58,7 @@ def _default_limits() -> dict[str, tuple[float, float]]:
     return {name: (float(lo[j]), float(hi[j])) for j, name in enumerate(JOINT_NAMES)}
 
 
-class ImuConfig(_Strict):
+class ImuConfig(StrictModel):
     """An IMU plug-in: ``"module:Class"`` constructed with ``options`` as keyword arguments."""
 
     plugin: str
@@ -77,7 +73,7 @@ class ImuConfig(_Strict):
         return v
 
 
-class HardwareConfig(_Strict):
+class HardwareConfig(StrictModel):
     """Everything the Dynamixel backend needs; see the template ``weaver.yaml`` for each key."""
 
     port: str = "/dev/ttyUSB0"
@@ -93,7 +89,7 @@ class HardwareConfig(_Strict):
     joint_servos: dict[str, str] = Field(
         default_factory=lambda: dict(zip(JOINT_NAMES, WEAVER.joint_servos, strict=True)))
     servo_types: dict[str, ServoType] = Field(default_factory=_default_servo_types)
-    joint_limits_deg: dict[str, tuple[float, float]] = Field(default_factory=_default_limits)
+    joint_limits_deg: dict[str, FloatPair] = Field(default_factory=_default_limits)
     #: Largest change of a goal position from one tick to the next (deg). 10 deg at 38 Hz is 380 deg/s: above
     #: the MX-106 no-load speed (330 deg/s) and the tripod gait's swing peaks (~9 deg/tick), below a wild jump.
     max_goal_step_deg: float = Field(10.0, gt=0.0, le=30.0)
@@ -106,9 +102,9 @@ class HardwareConfig(_Strict):
     #: Ticks without a complete read tolerated for this long (s), then a safe stop.
     comm_failure_window_s: float = Field(0.2, ge=0.0, le=2.0)
     #: Warn above the first, safe stop above the second (deg C).
-    temperature_limits_c: tuple[float, float] = (65.0, 75.0)
+    temperature_limits_c: FloatPair = (65.0, 75.0)
     #: Safe stop outside [low, high] (V) of the Present Input Voltage.
-    voltage_limits_v: tuple[float, float] = (12.8, 16.8)
+    voltage_limits_v: FloatPair = (12.8, 16.8)
     #: A servo that receives no packet for this long (ms, multiple of 20, 0 = off) stops where it is, keeps
     #: torque ON and refuses goals until re-armed (MX 2.0 firmware, e-manual Bus Watchdog(98)); the adapter
     #: then sees Bus Watchdog = -1 and stops the run.

@@ -13,9 +13,10 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 from pydantic_core import InitErrorDetails
 
+from weaver_sandbox.core.params import StrictModel
 from weaver_sandbox.sim.terrain.components import Client, Segment
 from weaver_sandbox.sim.terrain.extent import SurfaceExtent
 
@@ -25,12 +26,10 @@ MAX_TERRAIN_BODIES = 400
 MAX_HEIGHTFIELD_VERTICES = 250_000
 
 
-class TerrainConfig(BaseModel):
+class TerrainConfig(StrictModel):
     """Strict base of a terrain type's config: unknown keys rejected, no type coercion (an int is
     accepted for a float), NaN and inf rejected, immutable. ``type`` is the registry name (or
     ``"module:Class"`` / ``"file.py:Class"`` target) the scenario selected the type by."""
-
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
 
     #: Coulomb friction coefficient of every surface of the terrain. PyBullet multiplies the two
     #: bodies' coefficients, so with feet at 1.0 this is the foot-ground coefficient. 1.0 stands for

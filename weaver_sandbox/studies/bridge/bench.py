@@ -15,9 +15,9 @@ import numpy as np
 from weaver_sandbox.config.scenario import Scenario
 from weaver_sandbox.core.analysis.second_order import second_order_settling_time
 from weaver_sandbox.core.controllers.impedance import ImpedanceParams
-from weaver_sandbox.core.params import parse_params
 from weaver_sandbox.core.impedance_model import ImpedanceModel
 from weaver_sandbox.core.kinematics import feet_in_body
+from weaver_sandbox.core.params import parse_params
 from weaver_sandbox.core.robot import GRAVITY_M_S2, N_LEGS, WEAVER, WeaverParams
 from weaver_sandbox.core.servo_params import FrictionParams
 from weaver_sandbox.core.termination import COMPLETED, TerminationMonitor

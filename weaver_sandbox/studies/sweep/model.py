@@ -8,9 +8,10 @@ import re
 from pathlib import Path
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from weaver_sandbox.core.metrics import SUMMARY_KEYS
+from weaver_sandbox.core.params import StrictModel
 
 #: Metrics aggregated when the sweep file names none.
 DEFAULT_METRICS = ("distance_m", "mean_velocity_mps", "mean_power_w", "cot", "roll_var_rad2", "pitch_var_rad2")
@@ -48,11 +49,7 @@ def fail(path: Path | str, key: str, problem: str) -> SweepError:
     return SweepError(f"{shown}: {one_line(key, MAX_KEY_CHARS)}: {problem}" if key else f"{shown}: {problem}")
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
-
-
-class Distribution(_Strict):
+class Distribution(StrictModel):
     """One of ``uniform: [lo, hi]``, ``loguniform: [lo, hi]`` (lo > 0), ``integers: [lo, hi]``
     (inclusive) or ``choice: [v1, v2, ...]``."""
 
@@ -92,7 +89,7 @@ class Distribution(_Strict):
         return self.choice[int(rng.integers(len(self.choice)))]
 
 
-class RandomDesign(_Strict):
+class RandomDesign(StrictModel):
     """``count`` points, each key drawn independently from its distribution."""
 
     count: int = Field(gt=0, le=MAX_RUNS)
@@ -106,7 +103,7 @@ class RandomDesign(_Strict):
         return v
 
 
-class PlotSpec(_Strict):
+class PlotSpec(StrictModel):
     """What the figures show: ``metric`` (default the first of ``metrics``) over swept keys ``x``
     (and ``y`` for a heat map); default the first two numeric swept keys."""
 
@@ -115,7 +112,7 @@ class PlotSpec(_Strict):
     y: str | None = None
 
 
-class SweepFile(_Strict):
+class SweepFile(StrictModel):
     """A sweep file: base scenario(s), fixed overrides, the design (grid, random), seeds, metrics, plot."""
 
     name: str | None = Field(None, min_length=1, max_length=80, pattern=r"^[A-Za-z0-9_.\-]+$")
