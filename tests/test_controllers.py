@@ -12,11 +12,11 @@ from weaver_sandbox.core.controllers import (
     registry,
     stack_from_scenario,
 )
-from weaver_sandbox.core.params import param_defaults
 from weaver_sandbox.core.estimation import static_load_shares
 from weaver_sandbox.core.gait import nominal_feet_body
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import feet_in_body, jacobian, nominal_stance_q, within_joint_limits
+from weaver_sandbox.core.params import param_defaults
 from weaver_sandbox.core.robot import WEAVER
 
 DT = 1.0 / 38.0

@@ -36,7 +36,9 @@ def scenarios(width: int) -> None:
 def controllers(kind: str | None) -> None:
     """List the controller plug-ins: name, kind (leg or posture), where it lives, and its parameters with
     defaults (set them in a scenario's controller.leg_params / inclination_params)."""
+    from weaver_sandbox.config.keys import param_lines
     from weaver_sandbox.core.controllers import registry
+    from weaver_sandbox.core.params import param_specs
 
     names = registry.available()
     targets = registry.registered()
@@ -44,7 +46,7 @@ def controllers(kind: str | None) -> None:
     for name in names:
         try:
             cls = registry.load(name)
-            params = registry.parameters(name)
+            params = param_specs(cls.Params)
         except ValueError as exc:  # a broken entry point of some installed package: say so, go on
             click.echo(f"{name}  (cannot be loaded: {exc})")
             continue
@@ -57,10 +59,8 @@ def controllers(kind: str | None) -> None:
             click.echo(f"    {doc[0]}")
         if not params:
             click.echo("    (no parameters)")
-        width = max((len(p) for p in params), default=0)
-        for p, default in params.items():
-            note = "  (unset: the plug-in derives it, see its docstring)" if default is None else ""
-            click.echo(f"    {p.ljust(width)} = {default!r}{note}")
+        for line in param_lines(params):
+            click.echo(f"    {line}")
     if not shown:
         raise UserInputError(f"no controller plug-ins of kind {kind!r}") if kind else UserInputError(
             "no controller plug-ins found")

@@ -59,7 +59,7 @@ class ParamSpec(NamedTuple):
 
     name: str
     type: str
-    default: Any
+    default: Any  #: ``...`` for a required key
     bounds: str
     unit: str
     description: str
@@ -128,7 +128,7 @@ def param_specs(cls: type) -> list[ParamSpec]:
     rows = []
     if isinstance(cls, type) and issubclass(cls, BaseModel):
         for name, info in cls.model_fields.items():
-            default = None if info.is_required() else info.get_default(call_default_factory=True)
+            default = ... if info.is_required() else info.get_default(call_default_factory=True)
             meta = next((m for m in info.metadata if isinstance(m, Param)), None)
             desc = (meta.description if meta and meta.description else info.description) or ""
             rows.append(ParamSpec(name, type_text(info.annotation), default, bounds_text(info.metadata),

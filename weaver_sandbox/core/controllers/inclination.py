@@ -73,18 +73,18 @@ def rot_y(a: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-#: A gain of eqs. (16)-(18).
-Gain = Annotated[float, Interval(ge=0, le=1), Param("-", "inclination gain of eq. 16 (k_1) or eq. 18 (k_2)")]
+#: A gain of eqs. (16)-(18): a share of the estimated inclination, in [0, 1].
+Gain = Annotated[float, Interval(ge=0, le=1)]
 
 
 @dataclass(frozen=True)
 class InclinationParams:
     """Gains k_p1, k_r1 (eq. 16, paper 0.35) and k_p2, k_r2 (eq. 18, paper 0.75), all in [0, 1]."""
 
-    k_p1: Gain = INCLINATION_K_1
-    k_r1: Gain = INCLINATION_K_1
-    k_p2: Gain = INCLINATION_K_2
-    k_r2: Gain = INCLINATION_K_2
+    k_p1: Annotated[Gain, Param("-", "share of the pitch the body follows (eq. 16)")] = INCLINATION_K_1
+    k_r1: Annotated[Gain, Param("-", "share of the roll the body follows (eq. 16)")] = INCLINATION_K_1
+    k_p2: Annotated[Gain, Param("-", "share of the pitch the body shifts for (eq. 18)")] = INCLINATION_K_2
+    k_r2: Annotated[Gain, Param("-", "share of the roll the body shifts for (eq. 18)")] = INCLINATION_K_2
     body_height_m: Annotated[float | None, Gt(0), Param("m", "body height h of eq. 17 (null: the robot's)")] = None
     filter_tau_s: Annotated[float, Ge(0), Param("s", "low-pass time constant of the IMU inclination")] = 0.5
     max_rate_rad_s: Annotated[float, Gt(0), Param("rad/s", "largest rate of the commanded inclination")] = 0.5
