@@ -10,9 +10,9 @@ import pytest
 from click.testing import CliRunner
 
 from weaver_sandbox.cli import main
+from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.core.kinematics import nominal_stance_q
 from weaver_sandbox.hardware import protocol as pr
-from weaver_sandbox.hardware.config import load_hardware_config
 from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 from weaver_sandbox.hardware.tools import probe_bus

@@ -8,7 +8,8 @@ import pytest
 from click.testing import CliRunner
 
 from weaver_sandbox.cli import main
-from weaver_sandbox.hardware.config import HardwareConfigError, load_hardware_config
+from weaver_sandbox.config.hardware import load_hardware_config
+from weaver_sandbox.hardware.config import HardwareConfigError
 from weaver_sandbox.hardware.emulator.faults import parse_fault
 
 

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
+from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.core.robot import WEAVER
 from weaver_sandbox.hardware.config import (
     DEFAULT_CONFIG_PATH,
     HardwareConfig,
     HardwareConfigError,
-    load_hardware_config,
 )
 
 

@@ -7,9 +7,9 @@ import dynamixel_sdk as sdk
 import numpy as np
 import pytest
 
+from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.bus import BusPort
-from weaver_sandbox.hardware.config import load_hardware_config
 from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind, parse_fault
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 from weaver_sandbox.hardware.protocol import Addr, StatusError

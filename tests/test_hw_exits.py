@@ -18,7 +18,7 @@ from click.testing import CliRunner
 from test_hw_rig import rig
 
 from weaver_sandbox.cli import main
-from weaver_sandbox.hardware.config import load_hardware_config
+from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 from weaver_sandbox.hardware.loop import StanceRamp, run_loop

@@ -13,9 +13,9 @@ import pytest
 from click.testing import CliRunner
 
 from weaver_sandbox.cli import main
+from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.config.scenario import load_scenario
 from weaver_sandbox.core.interface import Observation
-from weaver_sandbox.hardware.config import load_hardware_config
 from weaver_sandbox.hardware.emulator.physics import SimPlant
 from weaver_sandbox.hardware.emulator.servo import EmulatedServo, ServoSetup
 from weaver_sandbox.hardware.protocol import Addr

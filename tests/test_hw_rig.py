@@ -4,8 +4,8 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.hardware import protocol as pr
-from weaver_sandbox.hardware.config import load_hardware_config
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 
 BASE = load_hardware_config()

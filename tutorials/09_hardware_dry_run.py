@@ -32,10 +32,10 @@ matplotlib.use("Agg")  # headless: draw into files, never open a window
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from weaver_sandbox.config.hardware import load_hardware_config  # noqa: E402
 from weaver_sandbox.config.scenario import load_scenario  # noqa: E402
 from weaver_sandbox.core.kinematics import nominal_stance_q  # noqa: E402
 from weaver_sandbox.core.robot import JOINT_NAMES  # noqa: E402
-from weaver_sandbox.hardware.config import load_hardware_config  # noqa: E402
 from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind  # noqa: E402
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator  # noqa: E402
 from weaver_sandbox.hardware.loop import StanceRamp, run_loop  # noqa: E402

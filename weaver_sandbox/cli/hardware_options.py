@@ -67,7 +67,8 @@ def _write_npz(path: Path, **arrays) -> None:
 
 
 def _config(config_path: Path | None, port: str | None, baud: int | None):
-    from weaver_sandbox.hardware.config import HardwareConfigError, load_hardware_config
+    from weaver_sandbox.config.hardware import load_hardware_config
+    from weaver_sandbox.hardware.config import HardwareConfigError
 
     try:
         return load_hardware_config(config_path, port=port, baud_rate=baud)

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from weaver_sandbox.core.robot import JOINT_NAMES, N_LEGS, SERVOS, WEAVER, ServoSpec
 from weaver_sandbox.hardware import protocol as pr
@@ -227,24 +227,3 @@ class HardwareConfig(_Strict):
                 if servo.id == dxl_id:
                     return f"{leg}.{name}"
         return f"id {dxl_id}"
-
-
-
-def load_hardware_config(path: str | Path | None = None, **overrides) -> HardwareConfig:
-    """Read and validate a hardware config; ``None`` gives the defaults. ``overrides`` replace top-level keys.
-
-    Raises :class:`HardwareConfigError` naming the file, the key and the problem.
-    """
-    from weaver_sandbox.config.errors import format_validation_error
-    from weaver_sandbox.config.loader import format_problems, read_yaml_mapping
-
-    source = "defaults" if path is None else str(path)
-    data: dict = {}
-    if path is not None:
-        data = read_yaml_mapping(path, what="hardware settings", empty_ok=True,
-                                 error=lambda file, problems: HardwareConfigError(format_problems(file, problems)))
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        return HardwareConfig.model_validate(data)
-    except ValidationError as exc:
-        raise HardwareConfigError(format_validation_error(source, exc, data, HardwareConfig, limit=1)) from None

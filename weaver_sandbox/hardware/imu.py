@@ -32,7 +32,7 @@ class ImuSource(Protocol):
 def load_imu(config: HardwareConfig, source: str = "config") -> ImuSource | None:
     """Construct the configured IMU plug-in, or None. Raises :class:`HardwareConfigError` (one line
     ``SOURCE: imu.plugin: PROBLEM`` or ``SOURCE: imu.options: PROBLEM``; ``source``: the config file)."""
-    from weaver_sandbox.config.loader import one_line
+    from weaver_sandbox.core.errors import one_line
 
     if config.imu is None:
         return None

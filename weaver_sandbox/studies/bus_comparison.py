@@ -81,7 +81,7 @@ def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float,
 
     ``pacing="bus"`` (default): the simulation waits for an adapter starved by a loaded host, so the
     comparison measures the bus timing, not the host's load; ``"wall"``: real-time, stalls included."""
-    from weaver_sandbox.hardware.config import load_hardware_config
+    from weaver_sandbox.config.hardware import load_hardware_config
     from weaver_sandbox.hardware.emulator.link import LinkClock
     from weaver_sandbox.hardware.robot import DynamixelRobot
 
