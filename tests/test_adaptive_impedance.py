@@ -155,7 +155,7 @@ def test_recorder_keeps_telemetry_columns_only_when_reported():
 
 def test_schedule_plot_from_a_written_series(tmp_path):
     from weaver_sandbox.io.results import series_to_csv
-    from weaver_sandbox.io.schedule_plots import plot_stiffness_schedule, read_series_csv
+    from weaver_sandbox.viz.schedule_plots import plot_stiffness_schedule, read_series_csv
 
     n = 200
     t = np.arange(n) * DT

@@ -8,7 +8,7 @@ from matplotlib.image import imread
 
 from weaver_sandbox.core import metrics as mt
 from weaver_sandbox.core.robot import WEAVER
-from weaver_sandbox.io import plots
+from weaver_sandbox.viz import plots
 
 SEGMENTS = {"A": (0.0, 1.0), "B": (1.0, 1.6), "C": (1.6, 2.2), "D": (2.2, 3.0)}
 

@@ -31,8 +31,8 @@ import numpy as np  # noqa: E402
 from weaver_sandbox.config.scenario import load_scenario  # noqa: E402
 from weaver_sandbox.core import metrics as mt  # noqa: E402
 from weaver_sandbox.core.robot import GRAVITY_M_S2, WEAVER  # noqa: E402
-from weaver_sandbox.io import plots  # noqa: E402
 from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
+from weaver_sandbox.viz import plots  # noqa: E402
 
 OUT_DIR = "results/tutorial_04"
 

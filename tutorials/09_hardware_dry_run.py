@@ -42,10 +42,10 @@ from weaver_sandbox.hardware.loop import StanceRamp, run_loop  # noqa: E402
 from weaver_sandbox.hardware.robot import DynamixelRobot  # noqa: E402
 from weaver_sandbox.studies.bus_comparison import (  # noqa: E402
     compare,
-    plot_comparison,
     run_direct,
     run_through_bus,
 )
+from weaver_sandbox.viz.bus_comparison import plot_comparison  # noqa: E402
 
 OUT_DIR = "results/tutorial_09"
 

@@ -39,9 +39,10 @@ from weaver_sandbox.config.scenario import load_scenario  # noqa: E402
 from weaver_sandbox.core.analysis import schedule  # noqa: E402
 from weaver_sandbox.core.controllers import registry  # noqa: E402
 from weaver_sandbox.io.results import atomic_write_bytes  # noqa: E402
-from weaver_sandbox.io.schedule_plots import plot_stiffness_schedule, read_series_csv  # noqa: E402
 from weaver_sandbox.sim.terrain.testbed import TestbedTerrain  # noqa: E402
 from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
+from weaver_sandbox.viz.analysis import schedule_figure  # noqa: E402
+from weaver_sandbox.viz.schedule_plots import plot_stiffness_schedule, read_series_csv  # noqa: E402
 
 OUT_DIR = "results/tutorial_10"
 SETS = "position,impedance+inclination,adaptive_impedance+inclination"
@@ -76,7 +77,7 @@ def analyse(out: Path):
         print(line)
     # With omega0 and D held, m and b scale with c: the loop gain k_e / c falls as c rises, so the soft
     # end is the critical one. The paper's 1044 N/m keeps the project's margin of 2; softer does not.
-    fig = schedule.schedule_figure(points, models)
+    fig = schedule_figure(points, models)
     import io
 
     buf = io.BytesIO()

@@ -111,8 +111,8 @@ def _save_fig(fig, path) -> None:
 def write_grid(out, imp, report: dict) -> None:
     """grid.csv, grid.md and grid.png over the default omega0 x D grid at the command's stiffness."""
     from weaver_sandbox.core.analysis import summary
-    from weaver_sandbox.core.analysis.figures import grid_figure
     from weaver_sandbox.io.results import atomic_write_text
+    from weaver_sandbox.viz.analysis import grid_figure
 
     stance = report["gait"]["stance_s"]
     rate = report["discrete"]["rate_hz"]
@@ -184,6 +184,7 @@ def analyse_schedule(models, rate, chain, stage):
     returns (the least-margin model, the text lines)."""
     from weaver_sandbox.core.analysis import schedule
     from weaver_sandbox.io.results import atomic_write_text
+    from weaver_sandbox.viz.analysis import schedule_figure
 
     points = schedule.schedule_points(models, rate, chain)
     try:
@@ -191,7 +192,7 @@ def analyse_schedule(models, rate, chain, stage):
     except ValueError as exc:
         raise UserInputError(str(exc)) from None
     atomic_write_text(stage / "schedule.csv", schedule.schedule_csv(points))
-    _save_fig(schedule.schedule_figure(points, models), stage / "schedule.png")
+    _save_fig(schedule_figure(points, models), stage / "schedule.png")
     worst = min(range(len(points)), key=lambda i: points[i].gain_margin)
     return models[worst], schedule.schedule_lines(points)
 
@@ -226,8 +227,9 @@ def analyse_schedule(models, rate, chain, stage):
 def impedance(stiffness, omega0, damping, mass, rate, time_scale, stride_hz, ground_stiffness, read_delay_ticks,
               friction_scale, p_gain, delay_ticks, grid, controller, params, out):
     """Bode plot, step response, pole-zero map and figures of the virtual impedance (eq. 20)."""
-    from weaver_sandbox.core.analysis import figures, summary
+    from weaver_sandbox.core.analysis import summary
     from weaver_sandbox.io.results import atomic_write_json, staged_directory
+    from weaver_sandbox.viz import analysis as figures
 
     if controller is None and params:
         raise UserInputError("--param needs --controller")
@@ -280,7 +282,8 @@ def bridge(force_n, time_scale, stiffness, omega0, damping, t0_s, window_s, tol,
     """Load step on the standing simulated robot vs the analytic step response of eq. 20."""
     from weaver_sandbox.cli.common import load_scenario_or_exit
     from weaver_sandbox.io.results import atomic_write_json, atomic_write_text, staged_directory
-    from weaver_sandbox.studies.bridge import bench, compare, figure, response, text
+    from weaver_sandbox.studies.bridge import bench, compare, response, text
+    from weaver_sandbox.viz import bridge as figure
 
     force = bench.DEFAULT_FORCE_N if force_n is None else force_n
     _check_number("--force-n", force, unit="N")

@@ -7,7 +7,7 @@ simulation (same scenario, physics rate and servo model) on a pty and the adapte
 and simulated time from the link file. What differs is the bus: goals arrive and present values
 are sampled asynchronously, one sync read and one sync write per tick, at the emulator's step
 granularity. :func:`compare` reports body path, rise, cost of transport and joint tracking of
-both; :func:`plot_comparison` draws them.
+both; :func:`weaver_sandbox.viz.bus_comparison.plot_comparison` draws them.
 """
 
 from __future__ import annotations
@@ -149,32 +149,3 @@ def compare(direct: RunRecord, bus: RunRecord, walk_from_s: float) -> dict:
     out["max_path_gap_m"] = float(gap.max())
     out["rise_ratio"] = out["bus"]["rise_m"] / out["direct"]["rise_m"] if out["direct"]["rise_m"] else float("nan")
     return out
-
-
-def plot_comparison(direct: RunRecord, bus: RunRecord, summary: dict, path: str | Path) -> Path:
-    """Body height and forward position over time, and the tracking error of one femur joint, both runs."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    for run, style in ((direct, "-"), (bus, "--")):
-        s = run.series
-        axes[0].plot(s["t_s"], s["body_pos_m"][:, 0], style, label=run.name)
-        axes[1].plot(s["t_s"], s["body_pos_m"][:, 2], style, label=run.name)
-        axes[2].plot(s["t_s"], np.degrees(s["q_goal_rad"][:, 0, 2] - s["q_rad"][:, 0, 2]), style, lw=0.8,
-                     label=run.name)
-    d, b = summary["direct"], summary["bus"]
-    title = (f"slope climb, impedance + inclination: bus / direct rise {summary['rise_ratio']:.2f}, "
-             f"largest path gap {summary['max_path_gap_m']:.3f} m")
-    axes[0].set(ylabel="body x (m)", title=title)
-    axes[1].set(ylabel="body z (m)")
-    axes[2].set(xlabel="simulated time (s)", ylabel="front-left femur goal - present (deg)",
-                title=f"tracking RMS, all joints: direct {d['tracking_rms_deg']:.2f} deg, bus "
-                      f"{b['tracking_rms_deg']:.2f} deg; bus ticks {b['tick_rate_hz']:.1f} Hz (sim time)")
-    for ax in axes:
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

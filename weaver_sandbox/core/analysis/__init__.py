@@ -5,7 +5,7 @@
 * :mod:`.discretisation` -- one RK4 step (or ZOH) per control tick: poles, stability, distortion;
 * :mod:`.contact_loop` -- the leg on a contact spring with a delayed force estimate;
 * :mod:`.summary` -- gait harmonics, the omega0 x D grid and the whole ``weaver analyze impedance`` report;
-* :mod:`.figures` -- its matplotlib figures.
+* its matplotlib figures are in :mod:`weaver_sandbox.viz.analysis` (the numpy core draws nothing).
 
 The impedance itself is :class:`weaver_sandbox.core.impedance_model.ImpedanceModel`; all times and
 frequencies here are real (wall-clock) ones. Sign: F_z is the ground's force on the foot along z2

@@ -15,11 +15,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import control as ct
-import numpy as np
-
 from weaver_sandbox.core.analysis.contact_loop import sensing_analysis
-from weaver_sandbox.core.analysis.continuous import response_horizon_s, stance_load_n, step_figures, transfer_function
+from weaver_sandbox.core.analysis.continuous import stance_load_n, step_figures
 from weaver_sandbox.core.analysis.discretisation import rk4_spectral_radius
 from weaver_sandbox.core.analysis.sensing import SensingChain
 from weaver_sandbox.core.analysis.time_base import MIN_GAIN_MARGIN
@@ -103,39 +100,6 @@ def schedule_lines(points: Sequence[SchedulePoint], min_margin: float = MIN_GAIN
     lines.append(f"least gain margin over the schedule: {least.gain_margin:.4g} at c_virt = {least.c_n_per_m:.5g} N/m "
                  f"(minimum {min_margin:g})")
     return lines
-
-
-def schedule_figure(points: Sequence[SchedulePoint], models: Sequence[ImpedanceModel], load_n: float | None = None,
-                    min_margin: float = MIN_GAIN_MARGIN):
-    """Gain margin over c (log-log, the minimum marked) and the load-step deflection at every point."""
-    from matplotlib.figure import Figure
-
-    load = stance_load_n() if load_n is None else load_n
-    fig = Figure(figsize=(11, 4.5), layout="constrained")
-    ax_m, ax_s = fig.subplots(1, 2)
-    c = np.array([p.c_n_per_m for p in points])
-    ax_m.loglog(c, [p.gain_margin for p in points], "o-", color="k", label="sensing chain")
-    ax_m.loglog(c, [p.linear_margin for p in points], "s--", color="0.5", mfc="none", label="linear, read delay")
-    ax_m.axhline(min_margin, color="tab:red", lw=1.0, label=f"minimum {min_margin:g}")
-    ax_m.set(xlabel="c_virt (N/m)", ylabel="contact-loop gain margin (-)", title="gain margin over the schedule")
-    ax_m.set_ylim(bottom=min(min_margin, least_margin(points)) / 1.5)
-    ax_m.legend(fontsize=8)
-    horizon = max(max(response_horizon_s(m) for m in models) * 0.3, 1.0)
-    t = np.linspace(0.0, horizon, 800)
-    for p, imp, color in zip(points, models, _colors(len(points)), strict=True):
-        y = np.squeeze(ct.step_response(transfer_function(imp) * (-load), timepts=t).outputs)
-        ax_s.plot(t, 1e3 * y, color=color, lw=1.0, label=f"{p.c_n_per_m:.4g} N/m")
-    ax_s.set(xlabel="time (s)", ylabel="deflection dz (mm)",
-             title=f"load step of {load:.3g} N (one stance leg's share)")
-    ax_s.legend(fontsize=7, ncol=2)
-    return fig
-
-
-def _colors(n: int) -> list:
-    from matplotlib import colormaps
-
-    cmap = colormaps["viridis"]
-    return [cmap(x) for x in np.linspace(0.0, 0.9, n)] if n > 1 else [cmap(0.0)]
 
 
 def least_margin(points: Sequence[SchedulePoint]) -> float:

@@ -72,7 +72,7 @@ def save_run(result: RunResult, out_dir: str | Path, *, plots: bool = True) -> P
 
 
 def _run_plots(result: RunResult, folder: Path) -> None:
-    from weaver_sandbox.io import plots
+    from weaver_sandbox.viz import plots
 
     label = controller_label(result.scenario)
     groups = {label: [result.series]}

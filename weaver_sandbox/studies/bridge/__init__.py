@@ -5,7 +5,7 @@
   prediction of :class:`weaver_sandbox.core.impedance_model.ImpedanceModel`, step-response figures;
 * :mod:`.lumped` -- the body on six servo-compliant legs running the same impedance code;
 * :mod:`.compare` -- sim vs analytic vs lumped model and the causes in numbers (JSON-ready, SI units);
-* :mod:`.text`, :mod:`.figure` -- the terminal summary and the plot.
+* :mod:`.text` -- the terminal summary (the plot: :mod:`weaver_sandbox.viz.bridge`).
 
 Why the bench is built so: docs/decisions.md; what it shows under the identified gearbox
 friction (a step inside the friction margin is held): docs/decisions.md.

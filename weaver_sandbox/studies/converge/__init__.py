@@ -3,7 +3,7 @@
 * :mod:`.grid`: the settings (physics rate, solver iterations, ERP/CFM, rate + iteration combinations)
   and the measured cases (flat, testbed, incline verdicts), :func:`plan_study` -> batch run specs.
 * :mod:`.analysis`: differences to the reference, the run-to-run spread, the choice of ``fast``.
-* :mod:`.figures`: one figure per swept axis and a summary.
+* :mod:`weaver_sandbox.viz.converge`: one figure per swept axis and a summary.
 
 :func:`write_study` writes ``converge.json`` (strict JSON) and the PNGs into a folder.
 """
@@ -15,8 +15,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from weaver_sandbox.studies.converge.analysis import TOLERANCE, analyse, choose_fast, json_ready
-from weaver_sandbox.studies.converge.figures import write_figures
 from weaver_sandbox.studies.converge.grid import REFERENCE, Case, Setting, cases, plan_study, settings
+from weaver_sandbox.viz.converge import write_figures
 
 __all__ = ["REFERENCE", "TOLERANCE", "Case", "Setting", "analyse", "cases", "choose_fast", "json_ready",
            "plan_study", "settings", "write_figures", "write_study"]

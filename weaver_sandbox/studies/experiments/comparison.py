@@ -90,7 +90,7 @@ def comparison_markdown(summary: Mapping, s_table: Mapping, reference_label: str
 def comparison_plots(records: Sequence[RunRecord], folder: Path, reference_label: str) -> list[Path]:
     """Per scenario: metric comparison with error bars, roll/pitch, phase planes, and along-x CoT for
     terrains with segments."""
-    from weaver_sandbox.io import plots
+    from weaver_sandbox.viz import plots
 
     written = []
     for sc, by_label in group_records(records).items():

@@ -3,7 +3,7 @@
 :func:`plan_reproduction` lists the runs of every experiment (:mod:`.plan`), :func:`analyse` turns their
 records into one JSON-ready dict (:mod:`.analysis`, with the result-direction :mod:`.checks` and their
 :mod:`.evidence`), :func:`report_markdown` writes it as Markdown (:mod:`.markdown`) and
-:func:`write_report` writes report.md, reproduce.json, runs.csv and the figures (:mod:`.figures`).
+:func:`write_report` writes report.md, reproduce.json, runs.csv and the figures (:mod:`weaver_sandbox.viz.reproduce`).
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from pathlib import Path
 
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies.reproduce.analysis import analyse, analyse_testbed
-from weaver_sandbox.studies.reproduce.figures import write_figures
 from weaver_sandbox.studies.reproduce.markdown import report_markdown
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION, SETS, ReproduceConfig, plan_reproduction
+from weaver_sandbox.viz.reproduce import write_figures
 
 __all__ = ["IMPEDANCE", "POSITION", "SETS", "ReproduceConfig", "analyse", "analyse_testbed", "plan_reproduction",
            "report_markdown", "write_report"]

@@ -52,7 +52,6 @@ from weaver_sandbox.studies.sweep.aggregate import aggregate, metric_value, poin
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun, load_sweep, run_id, yaml_scalar
 from weaver_sandbox.studies.sweep.execute import SweepOutcome, run_sweep
 from weaver_sandbox.studies.sweep.model import DEFAULT_METRICS, MAX_RUNS, SweepError, SweepFile
-from weaver_sandbox.studies.sweep.plots import MAX_PLOTS, plot_sweep
 from weaver_sandbox.studies.sweep.records import (
     VOLATILE_KEYS,
     comparable,
@@ -61,6 +60,7 @@ from weaver_sandbox.studies.sweep.records import (
     run_file,
     write_design,
 )
+from weaver_sandbox.viz.sweep import MAX_PLOTS, plot_sweep
 
 __all__ = [
     "DEFAULT_METRICS", "MAX_PLOTS", "MAX_RUNS", "VOLATILE_KEYS", "Sweep", "SweepError", "SweepFile", "SweepOutcome",

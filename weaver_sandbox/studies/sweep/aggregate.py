@@ -11,8 +11,8 @@ from pathlib import Path
 from weaver_sandbox.io.results import atomic_write_text
 from weaver_sandbox.studies.batch import csv_text, metric_stats, to_float
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun
-from weaver_sandbox.studies.sweep.plots import plot_sweep
 from weaver_sandbox.studies.sweep.records import load_records, write_written
+from weaver_sandbox.viz.sweep import plot_sweep
 
 
 def metric_value(record: Mapping, name: str) -> float:

@@ -37,7 +37,7 @@ def plot_table_v(a: Mapping, path) -> Path:
     """CoT against incline angle per controller (log scale): sandbox mean +- std, paper as open diamonds."""
     from matplotlib.figure import Figure
 
-    from weaver_sandbox.io.plots import save_figure, series_color
+    from weaver_sandbox.viz.plots import save_figure, series_color
 
     fig = Figure(figsize=(8, 5), layout="constrained")
     ax = fig.subplots()
@@ -54,7 +54,7 @@ def plot_table_v(a: Mapping, path) -> Path:
 
 
 def _testbed_figures(tb: Sequence[bx.RunRecord], a: Mapping, folder: Path, figs: dict[str, str]) -> None:
-    from weaver_sandbox.io import plots
+    from weaver_sandbox.viz import plots
 
     groups = {cs.label: [r.series for r in tb if r.label == cs.label and len(r.series["t_s"]) >= 2] for cs in SETS}
     groups = {k: v for k, v in groups.items() if v}
@@ -92,7 +92,8 @@ def testbed_run_groups(tb: Sequence[bx.RunRecord]) -> dict[str, list]:
 
 def write_figures(records: Sequence[bx.RunRecord], a: Mapping, folder: Path) -> dict[str, str]:
     """All report figures into ``folder``; returns name -> file name."""
-    from weaver_sandbox.io import plots
+    from weaver_sandbox.viz import plots
+    from weaver_sandbox.viz.incline import plot_incline
 
     figs: dict[str, str] = {}
     flat = tagged(records, "flat")
@@ -104,7 +105,7 @@ def write_figures(records: Sequence[bx.RunRecord], a: Mapping, folder: Path) -> 
     if tagged(records, "walk"):
         plot_table_v(a, folder / "table_v.png")
         figs["table_v"] = "table_v.png"
-        ex.plot_incline({"controllers": a["limits"]["controllers"]}, folder / "incline.png")
+        plot_incline({"controllers": a["limits"]["controllers"]}, folder / "incline.png")
         figs["incline"] = "incline.png"
     tb = tagged(records, "testbed")
     if tb:

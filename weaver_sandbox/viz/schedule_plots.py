@@ -1,6 +1,6 @@
 """The adaptive impedance's schedule along the testbed, like fig. 12: c_virt, R_a and CoT over x0.
 
-Kept beside :mod:`weaver_sandbox.io.plots` (whose segment shading and statistics it uses) so neither
+Kept beside :mod:`weaver_sandbox.viz.plots` (whose segment shading and statistics it uses) so neither
 file outgrows the project's 400 lines. Series as ``runner.RunResult.series`` (SI units, world frame);
 ``c_virt_n_per_m`` and ``ra_sched_m`` are the columns the recorder keeps for the ``adaptive_impedance``
 plug-in. :func:`read_series_csv` reads those (and the others the plot needs) back from a run folder.
@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 
 from weaver_sandbox.core import metrics as mt
 from weaver_sandbox.core.robot import WEAVER
-from weaver_sandbox.io.plots import _finite_mean_std, _shade_segments, save_figure, series_color
+from weaver_sandbox.viz.plots import _finite_mean_std, _shade_segments, save_figure, series_color
 
 #: The series :func:`plot_stiffness_schedule` reads.
 PLOT_SERIES = ("t_s", "body_pos_m", "body_rpy_rad", "servo_power_w", "c_virt_n_per_m", "ra_sched_m")
