@@ -1,33 +1,24 @@
-"""The numpy core imports neither PyBullet nor dynamixel-sdk (ARCHITECTURE.md), checked in a clean
-interpreter so nothing another test imported can hide a violation. Every module under
-``weaver_sandbox/core`` is found by walking the folder, so a new or split module is checked too."""
+"""The layer rule of ARCHITECTURE.md, checked by the import-linter contracts in pyproject.toml.
 
-import pkgutil
+This replaces the earlier clean-interpreter check (which saw only the imports executed at import time):
+grimp reads every import statement, those inside functions too, and follows chains through other
+modules, so a lazy upward import (e.g. a backend calling the config reader) breaks a contract as well.
+``.ci/run`` runs ``lint-imports`` itself; this test makes ``pytest`` fail the same way.
+"""
+
+import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-import weaver_sandbox.core
-
-_CORE_DIR = Path(weaver_sandbox.core.__file__).parent
-CORE = sorted(
-    ["core"]
-    + [m.name.removeprefix("weaver_sandbox.") for m in pkgutil.walk_packages([str(_CORE_DIR)], "weaver_sandbox.core.")]
-)
-# numpy-only modules that live beside their backend
-NUMPY_ONLY_ELSEWHERE = ["sim.servo_model", "sim.imu_model", "hardware.protocol", "config.scenario"]
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_core_folder_is_found():
-    assert {"core.robot", "core.kinematics", "core.controllers"} <= set(CORE)
-
-
-@pytest.mark.parametrize("module", CORE + NUMPY_ONLY_ELSEWHERE)
-def test_core_module_imports_no_backend(module):
-    code = (f"import sys, weaver_sandbox.{module}; "
-            "bad = sorted(m for m in ('pybullet', 'dynamixel_sdk', 'serial') if m in sys.modules); "
-            "print(','.join(bad))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
-    assert out == "", f"weaver_sandbox.{module} pulls in {out}"
+def test_import_contracts_are_kept():
+    exe = shutil.which("lint-imports")
+    if exe is None:
+        pytest.skip("import-linter is not installed (pip install -e '.[test]')")
+    out = subprocess.run([exe, "--no-cache"], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-2000:]
+    assert "BROKEN" not in out.stdout
