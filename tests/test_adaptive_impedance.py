@@ -170,3 +170,12 @@ def test_schedule_plot_from_a_written_series(tmp_path):
                                   bin_edges_m=np.linspace(0.0, 0.6, 7), segments={"A": (0.2, 0.4)},
                                   ra_thresholds_m=(0.001, 0.002), stiffness_bounds_n_per_m=(1044.0, 20000.0))
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_telemetry_columns_are_declared_by_the_plugin_that_makes_them():
+    """The runner records the columns the stack's plug-ins declare (``TELEMETRY_COLUMNS``), not a list of its own."""
+    from weaver_sandbox.core.controllers import build_stack
+    from weaver_sandbox.core.controllers.protocol import telemetry_columns
+
+    assert telemetry_columns(build_stack("adaptive_impedance", dt_s=0.01)) == ("c_virt_n_per_m", "ra_sched_m")
+    assert telemetry_columns(build_stack("position", dt_s=0.01)) == ()

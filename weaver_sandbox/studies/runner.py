@@ -18,12 +18,13 @@ import dataclasses
 import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from weaver_sandbox.config.scenario import Scenario
+from weaver_sandbox.core.controllers.protocol import telemetry_columns
 from weaver_sandbox.core.kinematics import feet_in_body
 from weaver_sandbox.core.operators import CourseLine, OperatedCommand, PlanarPose, make_operator
 from weaver_sandbox.core.robot import N_JOINTS, N_LEGS, WEAVER, WeaverParams
@@ -73,15 +74,16 @@ class SeriesRecorder:
         "foot_sliding": (N_LEGS,), "foot_friction": (N_LEGS,),
     }
     BOOL = ("contact", "on_terrain", "foot_sliding")
-    #: Scalar controller telemetry recorded as a column once the controller reports it (none does by default).
-    TELEMETRY = ("c_virt_n_per_m", "ra_sched_m")
 
-    def __init__(self, n: int, *, spool_dir=None, chunk_ticks: int | None = None):
+    def __init__(self, n: int, *, spool_dir=None, chunk_ticks: int | None = None, telemetry: Sequence[str] = ()):
+        """``telemetry``: the scalar controller telemetry keys recorded as columns once the controller
+        reports them (the plug-ins' declaration, :func:`weaver_sandbox.core.controllers.protocol.telemetry_columns`)."""
         from weaver_sandbox.io.series import CHUNK_TICKS, SeriesStream
 
         dtypes = {k: bool if k in self.BOOL else float for k in self.SHAPES}
         self._stream = SeriesStream(self.SHAPES, dtypes, n, chunk_ticks=chunk_ticks or CHUNK_TICKS,
                                     spool_dir=spool_dir)
+        self.telemetry_columns: tuple[str, ...] = tuple(telemetry)
         self._telemetry: dict[str, np.ndarray] = {}  # one float per tick, allocated when first reported
 
     @property
@@ -112,8 +114,8 @@ class SeriesRecorder:
         self._stream.commit()
 
     def record_telemetry(self, telemetry) -> None:
-        """The :attr:`TELEMETRY` entries of the last recorded tick's controller telemetry (a mapping)."""
-        for key in self.TELEMETRY:
+        """The :attr:`telemetry_columns` entries of the last recorded tick's controller telemetry (a mapping)."""
+        for key in self.telemetry_columns:
             if key in telemetry:
                 if key not in self._telemetry:
                     self._telemetry[key] = np.full(self._stream.capacity, np.nan)
@@ -258,7 +260,7 @@ def run_scenario(scenario: Scenario, *, gui: bool = False, params: WeaverParams 
     try:
         controller = build_scenario_controller(scenario, robot.dt_s, rngs["controller"], params)
         n_ticks = max(1, int(math.ceil(scenario.duration_s / robot.dt_s - 1e-9)))
-        rec = SeriesRecorder(n_ticks)
+        rec = SeriesRecorder(n_ticks, telemetry=telemetry_columns(controller))
         moving = abs(scenario.command.forward_mps) + abs(scenario.command.lateral_mps) > 1e-6
         start_xy = (scenario.start.x_m, scenario.start.y_m)
         monitor = TerminationMonitor(termination_rules(scenario), robot.dt_s, start_xy, heading, moving)

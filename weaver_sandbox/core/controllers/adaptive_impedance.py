@@ -159,6 +159,8 @@ class AdaptiveImpedanceLegController:
 
     kind = LEG
     Params = AdaptiveImpedanceParams
+    #: Recorded as series columns by the runner: the scheduled virtual stiffness (N/m) and the schedule's R_a (m).
+    TELEMETRY_COLUMNS = ("c_virt_n_per_m", "ra_sched_m")
 
     def __init__(self, params: AdaptiveImpedanceParams, *, robot: WeaverParams, dt_s: float,
                  rng: np.random.Generator):

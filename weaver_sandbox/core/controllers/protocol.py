@@ -132,3 +132,16 @@ def telemetry_of(plugin: Any) -> Mapping[str, Any]:
     """A plug-in's ``telemetry()`` mapping if it offers one (optional), else an empty mapping."""
     fn = getattr(plugin, "telemetry", None)
     return fn() if callable(fn) else {}
+
+
+def telemetry_columns(plugin: Any) -> tuple[str, ...]:
+    """The scalar ``telemetry()`` keys a plug-in wants recorded as series columns, one float per tick.
+
+    Declared by the plug-in that makes them (optional): a class attribute
+    ``TELEMETRY_COLUMNS: ClassVar[tuple[str, ...]]``, or, for a composite such as the control stack, a
+    method ``telemetry_columns()`` asking its parts. None declared: ``()``.
+    """
+    fn = getattr(plugin, "telemetry_columns", None)
+    if callable(fn):
+        return tuple(fn())
+    return tuple(getattr(plugin, "TELEMETRY_COLUMNS", ()))

@@ -30,6 +30,7 @@ from weaver_sandbox.core.controllers.protocol import (
     LegContext,
     LegController,
     PostureController,
+    telemetry_columns,
     telemetry_of,
 )
 from weaver_sandbox.core.estimation import up_in_body
@@ -186,6 +187,11 @@ class ControlStack:
         out.update(self._last["pose"].info)
         out.update(telemetry_of(self.leg))
         return out
+
+    def telemetry_columns(self) -> tuple[str, ...]:
+        """The series columns its posture and leg plug-ins declare (:func:`.protocol.telemetry_columns`)."""
+        cols = telemetry_columns(self.posture) + telemetry_columns(self.leg)
+        return tuple(dict.fromkeys(cols))
 
 
 def build_stack(leg: str = "position", leg_params: Mapping[str, Any] | None = None, posture: str = "none",
