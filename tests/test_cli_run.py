@@ -37,3 +37,15 @@ def test_run_rejects_unknown_controller(tmp_path):
     res = CliRunner().invoke(main, ["run", "flat", "--controller", "nonexistent", "--out", str(tmp_path / "x")])
     assert res.exit_code == 2
     assert "nonexistent" in res.output
+
+
+def test_two_runs_of_one_seed_write_identical_metrics(tmp_path):
+    """metrics.json holds what the run measured; wall time, memory and host go to run.json beside it."""
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        res = CliRunner().invoke(main, ["run", "flat", "--duration", "0.3", "--no-plots", "--out", str(out)])
+        assert res.exit_code == 0, res.output
+    assert (outs[0] / "metrics.json").read_bytes() == (outs[1] / "metrics.json").read_bytes()
+    env = json.loads((outs[0] / "run.json").read_text())
+    assert {"wall_time_s", "peak_rss_mib", "host", "python", "versions"} <= set(env)
+    assert "wall_time_s" not in json.loads((outs[0] / "metrics.json").read_text())

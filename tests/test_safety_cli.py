@@ -85,7 +85,7 @@ def test_run_replaces_its_own_result_only_with_overwrite(tmp_path):
     args = ["run", "flat", "--duration", "0.5", "--no-plots", "--out", str(out)]
     assert CliRunner().invoke(main, args).exit_code == 0
     first = (out / "metrics.json").read_text()
-    assert set(outdir.read_marker(out)["files"]) == {"scenario.yaml", "series.csv", "metrics.json"}
+    assert set(outdir.read_marker(out)["files"]) == {"scenario.yaml", "series.csv", "metrics.json", "run.json"}
     _one_line_exit_2(CliRunner().invoke(main, args), "earlier weaver result", "--overwrite")
     res = CliRunner().invoke(main, [*args, "--overwrite", "--seed", "4"])
     assert res.exit_code == 0, res.output

@@ -1,9 +1,16 @@
-"""One run's results folder (scenario.yaml, series.csv, metrics.json, PNGs) and the CLI options of a
-run as scenario overrides."""
+"""One run's results folder (scenario.yaml, series.csv, metrics.json, run.json, PNGs) and the CLI options
+of a run as scenario overrides.
+
+``metrics.json`` holds what the run measured, so two runs of one seed write identical files;
+``run.json`` beside it holds how and where it ran (:func:`run_environment`: wall time, peak memory,
+host, interpreter and library versions)."""
 
 from __future__ import annotations
 
+import platform
+import socket
 from collections.abc import Sequence
+from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -13,6 +20,9 @@ from weaver_sandbox.studies.batch.plugin_copy import copy_plugin_files
 
 if TYPE_CHECKING:  # the runner (pydantic, kinematics) loads only when a run is made
     from weaver_sandbox.studies.runner import RunResult
+
+#: Libraries whose installed version run.json records (absent ones are left out).
+VERSIONED = ("weaver-sandbox", "numpy", "scipy", "pybullet", "pydantic")
 
 #: The keys every metrics.json carries first (the rest of ``metrics.summarize`` follows).
 HEADLINE_METRICS = ("status", "distance_m", "duration_s", "mean_velocity_mps", "mean_power_w", "cot",
@@ -46,9 +56,22 @@ def controller_label(scenario) -> str:
     return f"{sel.leg} + inclination" if sel.inclination else sel.leg
 
 
+def run_environment(result: RunResult) -> dict:
+    """How and where a run ran (the content of run.json): wall time (s), the process's peak resident
+    memory (MiB), host name, platform, Python and the installed versions of :data:`VERSIONED`."""
+    versions = {}
+    for name in VERSIONED:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return {"wall_time_s": result.wall_time_s, "peak_rss_mib": result.peak_rss_mib, "host": socket.gethostname(),
+            "platform": platform.platform(), "python": platform.python_version(), "versions": versions}
+
+
 def save_run(result: RunResult, out_dir: str | Path, *, plots: bool = True) -> Path:
     """Write a run's folder: resolved scenario (with a copy of each plug-in file it names), time series CSV,
-    metrics.json, PNG plots.
+    metrics.json (what the run measured), run.json (:func:`run_environment`), PNG plots.
 
     The folder appears complete or not at all (an interrupted write leaves the old one).
     """
@@ -59,13 +82,13 @@ def save_run(result: RunResult, out_dir: str | Path, *, plots: bool = True) -> P
         resolved = copy_plugin_files(result.scenario.model_dump(mode="json"), stage)
         atomic_write_text(stage / "scenario.yaml", scenario_yaml(resolved))
         write_series_csv(stage / "series.csv", result.series, list(JOINT_NAMES))
-        metrics = ordered_metrics(result.metrics) | {"wall_time_s": result.wall_time_s,
-                                                     "peak_rss_mib": result.peak_rss_mib}
+        metrics = ordered_metrics(result.metrics)
         if result.message:
             metrics["message"] = result.message
         if result.segments and len(result.series["t_s"]) >= 2:
             metrics["segments"] = mt.summarize_segments(result.series, result.segments)
         atomic_write_json(stage / "metrics.json", metrics)
+        atomic_write_json(stage / "run.json", run_environment(result))
         if plots and len(result.series["t_s"]) >= 2:
             _run_plots(result, stage)
     return Path(out_dir)
