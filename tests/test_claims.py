@@ -19,8 +19,8 @@ from weaver_sandbox.cli.reproduce import echo_claims
 from weaver_sandbox.studies.experiments.incline_report import point_label
 from weaver_sandbox.studies.reproduce import readme
 from weaver_sandbox.studies.reproduce.analysis import LEFT_TERRAIN, on_terrain_series
-from weaver_sandbox.studies.reproduce.checks import direction_checks
-from weaver_sandbox.studies.reproduce.tolerances import NO, NOT_TESTED, PARTLY, VERDICTS, YES, graded
+from weaver_sandbox.studies.reproduce.claims import direction_checks
+from weaver_sandbox.studies.reproduce.verdicts import NO, NOT_TESTED, PARTLY, VERDICTS, YES, graded
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -99,7 +99,7 @@ def test_on_terrain_series_drops_runs_or_ticks_off_the_terrain():
 
 
 def _testbed_analysis(runs, s_pair, s_all, red=54.0):
-    from weaver_sandbox.studies.reproduce.testbed_checks import testbed_checks
+    from weaver_sandbox.studies.reproduce.claims import testbed_checks
 
     tb = {"impedance_runs": sum(r["controller"] != "position" for r in runs), "runs": runs,
           "paired_impedance_runs": 1, "on_terrain_impedance_runs": 2,

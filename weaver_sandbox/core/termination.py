@@ -8,17 +8,37 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 
-COMPLETED = "completed"
-GOAL_REACHED = "goal_reached"
-FELL = "fell"
-STUCK = "stuck"
-DIVERGED = "diverged"
-#: The body walked off the side of the terrain's surface (a traversal that failed: it is not on it).
-LEFT_TERRAIN = "left_terrain"
-STATUSES = (COMPLETED, GOAL_REACHED, FELL, STUCK, DIVERGED, LEFT_TERRAIN)
+
+class Status(str, Enum):
+    """How a run ended. A ``str`` subclass whose ``str()``, format and JSON are the bare value
+    (``"completed"``), so metrics.json, CSV tables and reports read the same as plain strings."""
+
+    COMPLETED = "completed"
+    GOAL_REACHED = "goal_reached"
+    FELL = "fell"
+    STUCK = "stuck"
+    DIVERGED = "diverged"
+    #: The body walked off the side of the terrain's surface (a traversal that failed: it is not on it).
+    LEFT_TERRAIN = "left_terrain"
+
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
+
+
+COMPLETED = Status.COMPLETED
+GOAL_REACHED = Status.GOAL_REACHED
+FELL = Status.FELL
+STUCK = Status.STUCK
+DIVERGED = Status.DIVERGED
+LEFT_TERRAIN = Status.LEFT_TERRAIN
+STATUSES: tuple[Status, ...] = tuple(Status)
 
 
 @dataclass(frozen=True)
@@ -61,7 +81,7 @@ class TerminationMonitor:
         return float(np.dot(np.asarray(body_pos_m)[:2] - self._start, self._dir))
 
     def update(self, body_pos_m, body_rpy_rad, body_vel_mps, body_touches_ground: bool,
-               beside_terrain: bool = False) -> str | None:
+               beside_terrain: bool = False) -> Status | None:
         """Status if the run must end at this tick, else None. Order: diverged, fell, left_terrain, goal,
         stuck. ``beside_terrain``: the body is level with the terrain's surface but off its side (the
         backend's terrain extent says so); checked before the goal, so no run counts as traversed

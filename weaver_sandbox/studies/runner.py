@@ -28,7 +28,7 @@ from weaver_sandbox.core.controllers.protocol import telemetry_columns
 from weaver_sandbox.core.kinematics import feet_in_body
 from weaver_sandbox.core.operators import CourseLine, OperatedCommand, PlanarPose, make_operator
 from weaver_sandbox.core.robot import N_JOINTS, N_LEGS, WEAVER, WeaverParams
-from weaver_sandbox.core.termination import COMPLETED, DIVERGED, TerminationMonitor, TerminationRules
+from weaver_sandbox.core.termination import COMPLETED, DIVERGED, Status, TerminationMonitor, TerminationRules
 
 #: Order of the random streams spawned from the scenario seed (append only: keeps old seeds valid).
 STREAMS = ("terrain", "servo", "imu", "controller", "start", "servo_spread")
@@ -39,7 +39,7 @@ class RunResult:
     """Everything a run produced. ``series`` follows the table in ARCHITECTURE.md."""
 
     scenario: Scenario
-    status: str
+    status: Status
     series: dict[str, np.ndarray]
     metrics: dict
     segments: dict[str, tuple[float, float]] = field(default_factory=dict)
@@ -270,7 +270,7 @@ def run_scenario(scenario: Scenario, *, gui: bool = False, params: WeaverParams 
         robot.close()
     series = rec.arrays()
     metrics = _metrics(series, status, params, heading)
-    return RunResult(scenario, status, series, metrics, segments, time.perf_counter() - wall0, message,
+    return RunResult(scenario, Status(status), series, metrics, segments, time.perf_counter() - wall0, message,
                      peak_rss_mib())
 
 
@@ -319,7 +319,7 @@ def _metrics(series, status, params, heading_rad) -> dict:
     """Status plus :func:`metrics.summarize` (needs at least two ticks)."""
     from weaver_sandbox.core.metrics import summarize
 
-    metrics = {"status": status}
+    metrics = {"status": str(status)}  # plain JSON-ready data: the status's value
     if len(series["t_s"]) >= 2:
         metrics.update(summarize(series, params, heading_rad=heading_rad))
     return metrics

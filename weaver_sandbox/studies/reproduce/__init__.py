@@ -1,7 +1,7 @@
 """``weaver reproduce``: the paper's experiments (section IV), analysed beside the paper's numbers.
 
 :func:`plan_reproduction` lists the runs of every experiment (:mod:`.plan`), :func:`analyse` turns their
-records into one JSON-ready dict (:mod:`.analysis`, with the result-direction :mod:`.checks` and their
+records into one JSON-ready dict (:mod:`.analysis`, with the paper's :mod:`.claims` (:mod:`.verdicts`) and their
 :mod:`.evidence`), :func:`report_markdown` writes it as Markdown (:mod:`.markdown`) and
 :func:`write_report` writes report.md, reproduce.json, runs.csv and the figures (:mod:`weaver_sandbox.viz.reproduce`).
 """

@@ -9,7 +9,7 @@ import numpy as np
 from weaver_sandbox.core import paper
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies import experiments as ex
-from weaver_sandbox.studies.reproduce.checks import direction_checks
+from weaver_sandbox.studies.reproduce.claims import direction_checks
 from weaver_sandbox.studies.reproduce.evidence import explanations
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION, SETS, TABLE_V_ANGLES, ReproduceConfig
 

@@ -10,7 +10,7 @@ from weaver_sandbox.core import paper
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION
 from weaver_sandbox.studies.reproduce.text import angles, pct, position_run_name, static_text
-from weaver_sandbox.studies.reproduce.tolerances import NO, PARTLY
+from weaver_sandbox.studies.reproduce.verdicts import NO, PARTLY
 
 
 def _walk_evidence(label, angle, j, mu) -> str:

@@ -13,7 +13,8 @@ from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies import experiments as ex
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION, SETS, TABLE_V_ANGLES
 from weaver_sandbox.studies.reproduce.text import pct, position_run_name
-from weaver_sandbox.studies.reproduce.tolerances import CLEARLY_HIGHER_COT_RATIO, NOT_TESTED, YES
+from weaver_sandbox.studies.reproduce.tolerances import CLEARLY_HIGHER_COT_RATIO
+from weaver_sandbox.studies.reproduce.verdicts import NOT_TESTED, YES
 
 LABELS = tuple(s.label for s in SETS)
 

@@ -1,13 +1,10 @@
-"""The verdict words of the reproduction's checks and the tolerance of each (issue 14).
+"""The tolerance of each check of the reproduction (issue 14); the verdict words: :mod:`.verdicts`.
 
 A verdict is ``"yes"`` only where the paper's claim holds in direction and within the tolerance stated
 here; the report and reproduce.json state each check's tolerance beside its verdict.
 """
 
 from __future__ import annotations
-
-YES, PARTLY, NO, NOT_TESTED = "yes", "partly", "no", "not tested"
-VERDICTS = (YES, PARTLY, NO, NOT_TESTED)
 
 #: Table IV (position, flat): power, velocity and CoT each within this fraction of the paper's mean.
 TABLE_IV_REL_TOL = 0.25
@@ -19,11 +16,3 @@ REDUCTION_TOL_PP = 20.0
 S_TOL_PP = 25.0
 #: "Clearly higher" CoT of position control on the testbed: at least this ratio to impedance's.
 CLEARLY_HIGHER_COT_RATIO = 1.2
-
-
-def graded(direction: bool, within: bool, some: bool = False) -> str:
-    """``yes`` if the direction holds and the size is within tolerance; ``partly`` if only the direction
-    holds (or ``some`` part of the claim does); ``no`` otherwise."""
-    if direction and within:
-        return YES
-    return PARTLY if direction or some else NO
