@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from weaver_sandbox.cli import main
-from weaver_sandbox.studies.batch import MAX_REPEATS
+from weaver_sandbox.studies.batch.spec import MAX_REPEATS
 
 
 @pytest.mark.parametrize("args, option", [

@@ -11,6 +11,8 @@ from weaver_sandbox.config.scenario import load_scenario
 from weaver_sandbox.studies import batch
 from weaver_sandbox.studies import experiments as ex
 from weaver_sandbox.studies import reproduce as report
+from weaver_sandbox.studies.batch.stats import segment_ranges
+from weaver_sandbox.studies.batch.tables import fmt_stats, records_csv, summary_csv
 
 # --- controller sets and seeds ---------------------------------------------------------------------
 
@@ -104,7 +106,7 @@ def test_metric_stats_sample_std_and_infinite_values_left_out():
     assert s["n_inf"] == 1 and s["n_missing"] == 1
     assert batch.metric_stats([5.0]) == {"mean": 5.0, "std": 0.0, "n": 1, "n_inf": 0, "n_missing": 0}
     assert batch.metric_stats(["inf"])["mean"] is None
-    assert batch.fmt_stats(batch.metric_stats([1.0, 3.0, "inf"])) == "2 +- 1.4 (+1 inf)"
+    assert fmt_stats(batch.metric_stats([1.0, 3.0, "inf"])) == "2 +- 1.4 (+1 inf)"
 
 
 def test_aggregate_groups_by_scenario_and_controller():
@@ -116,7 +118,7 @@ def test_aggregate_groups_by_scenario_and_controller():
     assert pos["n_runs"] == 2 and pos["statuses"] == {"completed": 1, "stuck": 1}
     assert pos["metrics"]["cot"]["mean"] == 12.0 and pos["metrics"]["cot"]["std"] == pytest.approx(math.sqrt(8))
     assert agg["flat"]["impedance + inclination"]["metrics"]["cot"]["n_inf"] == 1
-    csv_text = batch.summary_csv(agg)
+    csv_text = summary_csv(agg)
     assert csv_text.splitlines()[1].startswith("flat,position,2,")
 
 
@@ -139,14 +141,14 @@ def test_variance_reduction_on_synthetic_runs_pooled_and_per_segment():
 
 
 def test_segment_ranges_join_the_segments_after_the_first():
-    r = batch.segment_ranges({"A": (0.6, 2.4), "B": (2.4, 3.4), "C": (3.4, 4.2), "D": (4.2, 5.4)})
+    r = segment_ranges({"A": (0.6, 2.4), "B": (2.4, 3.4), "C": (3.4, 4.2), "D": (4.2, 5.4)})
     assert r["B-D"] == (2.4, 5.4) and r["whole run"] is None
-    assert "B-D" not in batch.segment_ranges({"A": (0, 1), "B": (1, 2)})
+    assert "B-D" not in segment_ranges({"A": (0, 1), "B": (1, 2)})
 
 
 def test_records_csv_has_one_row_per_run_with_metrics():
     recs = [_record(metrics={"status": "completed", "distance_m": 1.5, "cot": "inf"})]
-    lines = batch.records_csv(recs).splitlines()
+    lines = records_csv(recs).splitlines()
     header = lines[0].split(",")
     assert header[:6] == ["scenario", "controller", "run", "seed", "tag", "status"]
     row = dict(zip(header, lines[1].split(","), strict=True))

@@ -155,7 +155,7 @@ def run_name(record) -> str:
 
 def print_summary(summary, s_table, reference: str) -> None:
     """Mean +- std per scenario x controller, then S_i against the reference."""
-    from weaver_sandbox.studies.batch import fmt_num, fmt_stats, fmt_statuses
+    from weaver_sandbox.studies.batch.tables import fmt_num, fmt_stats, fmt_statuses
     from weaver_sandbox.studies.experiments import TABLE_METRICS
 
     header = ["scenario", "controller", "status", *(h for _, h in TABLE_METRICS)]

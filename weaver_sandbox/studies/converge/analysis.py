@@ -17,6 +17,7 @@ import numpy as np
 
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies import experiments as ex
+from weaver_sandbox.studies.batch.stats import to_float
 from weaver_sandbox.studies.converge.grid import REFERENCE, Case, Setting, spec_tag
 
 #: Relative band within which a metric counts as unchanged (the issue's 3 %).
@@ -33,7 +34,7 @@ MIN_SPEEDUP = 1.2
 
 
 def _num(v) -> float | None:
-    f = bx.to_float(v)
+    f = to_float(v)
     return f if f is not None and math.isfinite(f) else None
 
 

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from weaver_sandbox.studies import batch as bx
+from weaver_sandbox.studies.batch.spec import KEPT_SERIES
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION
 
 REFERENCE = "reference"
@@ -102,7 +103,7 @@ def plan_study(grid: Sequence[Setting], study_cases: Sequence[Case], *, reps: in
     """Every run of the study, no folders: the reference's flat and testbed cases ``reps`` times (the
     spread), everything else once on seed 0."""
     seeds = bx.derive_seeds(root_seed, reps)
-    keep = (*bx.KEPT_SERIES, "on_terrain")
+    keep = (*KEPT_SERIES, "on_terrain")
     specs = []
     for s in grid:
         for c in study_cases:

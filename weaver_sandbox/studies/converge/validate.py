@@ -11,6 +11,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
 from weaver_sandbox.studies import batch as bx
+from weaver_sandbox.studies.batch.stats import to_float
 from weaver_sandbox.studies.converge.analysis import TOLERANCE
 
 PROFILES = ("reference", "fast")
@@ -40,7 +41,7 @@ def _rel(ref: float | None, fast: float | None) -> float | None:
 
 
 def _mean(values) -> float | None:
-    vals = [v for v in (bx.to_float(x) for x in values) if v is not None and math.isfinite(v)]
+    vals = [v for v in (to_float(x) for x in values) if v is not None and math.isfinite(v)]
     return sum(vals) / len(vals) if vals else None
 
 

@@ -16,15 +16,17 @@ from weaver_sandbox.studies.batch import (
     RunSpec,
     aggregate,
     derive_seeds,
+    run_overrides,
+    variance_reduction_table,
+)
+from weaver_sandbox.studies.batch.stats import group_records
+from weaver_sandbox.studies.batch.tables import (
     fmt_num,
     fmt_stats,
     fmt_statuses,
-    group_records,
     markdown_table,
     records_csv,
-    run_overrides,
     summary_csv,
-    variance_reduction_table,
 )
 from weaver_sandbox.studies.experiments.sets import ControllerSet, reference_set, slug
 

@@ -9,7 +9,8 @@ from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from weaver_sandbox.studies.batch import ExperimentInputError, RunRecord, RunSpec, derive_seeds, fmt_num, run_overrides
+from weaver_sandbox.studies.batch import ExperimentInputError, RunRecord, RunSpec, derive_seeds, run_overrides
+from weaver_sandbox.studies.batch.tables import fmt_num
 from weaver_sandbox.studies.experiments.sets import ControllerSet
 
 #: Run statuses that end a run successfully or at least without failure.

@@ -6,7 +6,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from weaver_sandbox.io.results import atomic_write_json, atomic_write_text
-from weaver_sandbox.studies.batch import RunRecord, fmt_num, markdown_table, records_csv
+from weaver_sandbox.studies.batch import RunRecord
+from weaver_sandbox.studies.batch.tables import fmt_num, markdown_table, records_csv
 from weaver_sandbox.studies.experiments.incline import incline_summary
 
 

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from weaver_sandbox.studies import batch as bx
+from weaver_sandbox.studies.batch.tables import records_csv
 from weaver_sandbox.studies.reproduce.analysis import analyse, analyse_testbed
 from weaver_sandbox.studies.reproduce.markdown import report_markdown
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION, SETS, ReproduceConfig, plan_reproduction
@@ -32,7 +33,7 @@ def write_report(records: Sequence[bx.RunRecord], cfg: ReproduceConfig, folder: 
     a = analyse(records, cfg, wall_time_s)
     a["commit"] = commit or git_commit()
     figs = write_figures(records, a, folder) if figures else {}
-    atomic_write_text(folder / "runs.csv", bx.records_csv(records))
+    atomic_write_text(folder / "runs.csv", records_csv(records))
     atomic_write_json(folder / "reproduce.json", a)
     atomic_write_text(folder / "report.md", report_markdown(a, figs))
     return a

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 
 from weaver_sandbox.core import paper
 from weaver_sandbox.core.termination import Status
-from weaver_sandbox.studies import batch as bx
+from weaver_sandbox.studies.batch.tables import fmt_num
 from weaver_sandbox.studies.experiments import STATIC_MAX_SLIP_M, WALK_MIN_PROGRESS_M
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION
 from weaver_sandbox.studies.reproduce.text import angles, static_text, walk_text
@@ -35,7 +35,7 @@ def _table_iv_check(t4: Mapping) -> Claim:
     keys = (("mean_power_w", "W", 3), ("mean_velocity_mps", "m/s", 2), ("cot", "", 3))
     p = paper.TABLE_IV[POSITION.label]
     ours = [t4[POSITION.label][k].get("mean") for k, _, _ in keys]
-    text = " / ".join(f"{bx.fmt_num(v, d)} {u}".strip() for v, (_, u, d) in zip(ours, keys, strict=True))
+    text = " / ".join(f"{fmt_num(v, d)} {u}".strip() for v, (_, u, d) in zip(ours, keys, strict=True))
     cited = " / ".join(f"{p[k][0]:g} {u}".strip() for k, u, _ in keys)
     if any(v is None for v in ours):
         return claim("flat_table_iv", "table IV flat: power / velocity / CoT (position)", cited, text, NOT_TESTED,
@@ -55,7 +55,7 @@ def _flat_ratio_check(t4: Mapping) -> Claim:
     ratio = None if pos is None or imp is None else float(imp) / float(pos)
     verdict = NOT_TESTED if ratio is None else graded(ratio > 1.0, abs(ratio - want) <= FLAT_COT_RATIO_TOL)
     return claim("flat_cot_ratio", "impedance + inclination costs more on flat ground (CoT ratio to position)",
-                  f"{want:.2f}", bx.fmt_num(ratio, 3), verdict,
+                  f"{want:.2f}", fmt_num(ratio, 3), verdict,
                   f"ratio > 1 and within +-{FLAT_COT_RATIO_TOL:g} of {want:.2f}")
 
 
@@ -70,7 +70,7 @@ def _table_v_check(t5: Mapping) -> Claim:
     lower = [i < p for p, i in tested.values()]
     close = [abs(100.0 * (1.0 - i / p) - want[k]) <= REDUCTION_TOL_PP for k, (p, i) in tested.items()]
     verdict = NOT_TESTED if len(tested) < 2 else graded(all(lower), all(close), any(lower))
-    text = "; ".join(f"{k} deg: {bx.fmt_num(i, 3)} vs {bx.fmt_num(p, 3)}"
+    text = "; ".join(f"{k} deg: {fmt_num(i, 3)} vs {fmt_num(p, 3)}"
                      + ("" if p is None or i is None else f" ({100.0 * (1.0 - i / p):.0f} % lower)")
                      for k, (p, i) in pairs.items())
     return claim("imp_lower_cot_incline", "walking up 10 and 20 deg, impedance + inclination has the lower CoT",
@@ -125,7 +125,7 @@ def _end_check(tb: Mapping) -> Claim:
 
 def _stuck_text(r: Mapping, ratio) -> str:
     where = "from start" if r["tag"] == "testbed" else r["tag"].replace("testbed:", "")
-    return (f"{where}: {r['status']} at x = {bx.fmt_num(r['end_x_m'], 3)} m, CoT {bx.fmt_num(r['cot'], 3)}"
+    return (f"{where}: {r['status']} at x = {fmt_num(r['end_x_m'], 3)} m, CoT {fmt_num(r['cot'], 3)}"
             + ("" if ratio is None else f" ({ratio:.2f} x impedance's)"))
 
 
@@ -151,7 +151,7 @@ def _position_stuck_check(tb: Mapping) -> Claim:
 
 
 def _s_pair(s: Mapping) -> str:
-    return f"{bx.fmt_num(s.get('s_roll_pct'), 3)} / {bx.fmt_num(s.get('s_pitch_pct'), 3)} %"
+    return f"{fmt_num(s.get('s_roll_pct'), 3)} / {fmt_num(s.get('s_pitch_pct'), 3)} %"
 
 
 def _graded_pct(values: list, targets: list) -> Verdict:
@@ -192,7 +192,7 @@ def _s_a_check(tb: Mapping) -> Claim:
     red = tb.get("cot_reduction_A_pct")
     return claim("s_a_cot_a", "testbed S_roll / S_pitch and CoT reduction in A",
                   f"{p['s_roll_pct']:.0f} / {p['s_pitch_pct']:.0f} %, {paper.TESTBED['cot_reduction_A_pct']:g} %",
-                  f"{text}; CoT reduction {bx.fmt_num(red, 3)} %",
+                  f"{text}; CoT reduction {fmt_num(red, 3)} %",
                   _graded_pct(values + [red], targets + [paper.TESTBED["cot_reduction_A_pct"]]),
                   f"as for B-D, and the CoT reduction within {S_TOL_PP:g} percentage points; undefined where the "
                   "position runs never enter A")

@@ -7,7 +7,7 @@ import math
 from collections.abc import Mapping, Sequence
 
 from weaver_sandbox.core import paper
-from weaver_sandbox.studies import batch as bx
+from weaver_sandbox.studies.batch.tables import fmt_num
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION
 from weaver_sandbox.studies.reproduce.text import angles, pct, position_run_name, static_text
 from weaver_sandbox.studies.reproduce.verdicts import NO, PARTLY
@@ -18,8 +18,8 @@ def _walk_evidence(label, angle, j, mu) -> str:
     slip = j.get("foot_slip_m")
     torque = j.get("torque_limit_hit_fraction")
     text = (f"**{label} at {angle:g} deg** {'walks' if j['success'] else 'fails'} ({j['reason']}): mean foot slip "
-            f"{bx.fmt_num(None if slip is None else 1000 * float(slip), 3)} mm per stance, "
-            f"{bx.fmt_num(None if torque is None else 100 * float(torque), 2)} % of joint samples at the torque limit")
+            f"{fmt_num(None if slip is None else 1000 * float(slip), 3)} mm per stance, "
+            f"{fmt_num(None if torque is None else 100 * float(torque), 2)} % of joint samples at the torque limit")
     if mu is not None:
         text += (f"; the foot-ground friction coefficient is {mu:.2f} against tan({angle:g} deg) = {bound:.2f} "
                  f"needed to hold the weight's downhill share")
@@ -69,15 +69,15 @@ def _testbed_end(a: Mapping, c: Mapping, mu) -> list[str]:
     bad = [r for r in a["testbed"]["runs"] if r["controller"] == IMPEDANCE.label and r["status"] != "goal_reached"]
     return [f"**{c['claim']}**: " + "; ".join(
         f"seed {r['seed']}: {r['status']} at x = {r['end_x_m']:.2f} m, torque-limit share "
-        f"{bx.fmt_num(r['torque_limit_hit_fraction'], 2)}" for r in bad) + "."]
+        f"{fmt_num(r['torque_limit_hit_fraction'], 2)}" for r in bad) + "."]
 
 
 def _position_testbed(a: Mapping, c: Mapping, mu) -> list[str]:
     runs = [r for r in a["testbed"]["runs"] if r["controller"] == POSITION.label]
     return [f"**{c['claim']}**: " + "; ".join(
         f"position run {position_run_name(r['tag'], 'from the start')}: {r['status']} "
-        f"at x = {bx.fmt_num(r['end_x_m'], 3)} m, CoT per segment "
-        + ", ".join(f"{k} {bx.fmt_num(v, 3)}" for k, v in r["segment_cot"].items())
+        f"at x = {fmt_num(r['end_x_m'], 3)} m, CoT per segment "
+        + ", ".join(f"{k} {fmt_num(v, 3)}" for k, v in r["segment_cot"].items())
         + f", {pct(r['torque_limit_hit_fraction'])} % of joint samples at the torque limit"
         for r in runs) + "."]
 
@@ -95,7 +95,7 @@ def _variance(a: Mapping, c: Mapping, mu) -> list[str]:
         stuck = [r for r in tb["runs"] if r["controller"] == IMPEDANCE.label and r["status"] != "goal_reached"]
         if stuck:
             text.append("the impedance runs include runs that did not reach the goal ("
-                        + ", ".join(f"{r['status']} at x = {bx.fmt_num(r['end_x_m'], 3)} m" for r in stuck)
+                        + ", ".join(f"{r['status']} at x = {fmt_num(r['end_x_m'], 3)} m" for r in stuck)
                         + "); only their ticks on the terrain count")
     if undefined:
         text.append(f"S_i in {seg} is undefined ({', '.join(undefined)}): the position run(s) have no ticks on the "

@@ -9,8 +9,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from weaver_sandbox.core import paper
-from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies import experiments as ex
+from weaver_sandbox.studies.batch.tables import fmt_num, fmt_stats, markdown_table
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION, SETS, TABLE_V_ANGLES
 from weaver_sandbox.studies.reproduce.text import pct, position_run_name
 from weaver_sandbox.studies.reproduce.tolerances import CLEARLY_HIGHER_COT_RATIO
@@ -25,7 +25,7 @@ def verdict_md(verdict: str) -> str:
 
 
 def _pm(stats: Mapping, digits: int = 3) -> str:
-    return bx.fmt_stats(stats, digits) if stats else "-"
+    return fmt_stats(stats, digits) if stats else "-"
 
 
 def _paper_pm(v) -> str:
@@ -62,7 +62,7 @@ def _header(a: Mapping) -> list[str]:
               "not the paper's experiments.**", ""]
     L += ["## The paper's claims", "", "'yes' only where the claim holds in direction and within the tolerance "
           "stated beside it; 'partly' where only the direction (or a part) holds; testbed claims count only runs "
-          "and ticks on the terrain.", "", bx.markdown_table(
+          "and ticks on the terrain.", "", markdown_table(
               ["claim", "paper", "sandbox", "verdict", "tolerance for 'yes'"],
               [[c["claim"], c["paper"], c["sandbox"], verdict_md(c["verdict"]), c["tolerance"]]
                for c in a["checks"]]), ""]
@@ -112,7 +112,7 @@ def _table_iv(a: Mapping, figures: Mapping[str, str]) -> list[str]:
         s, p = t4[label], p4[label]
         rows.append([label, _pm(s["mean_power_w"]), _paper_pm(p["mean_power_w"]), _pm(s["mean_velocity_mps"]),
                      _paper_pm(p["mean_velocity_mps"]), _pm(s["cot"]), _paper_pm(p["cot"]), ", ".join(s["statuses"])])
-    L.append(bx.markdown_table(["controller", "power W", "paper", "velocity m/s", "paper", "CoT", "paper", "status"],
+    L.append(markdown_table(["controller", "power W", "paper", "velocity m/s", "paper", "CoT", "paper", "status"],
                                rows))
     return L + _differences_flat(t4) + _figure(figures, "table_iv", "Table IV")
 
@@ -131,10 +131,10 @@ def _table_v(a: Mapping, figures: Mapping[str, str]) -> list[str]:
             cot = _pm(r["cot_success"]) if r["n_success"] else f"fails ({', '.join(r['statuses'])})"
             cells += [cot, _paper_pm(paper.TABLE_V[a_deg][label]), _pm(r["velocity"], 2)]
         rows.append(cells)
-    L.append(bx.markdown_table(["incline deg", "CoT position", "paper", "v m/s", "CoT imp. + incl.", "paper",
+    L.append(markdown_table(["incline deg", "CoT position", "paper", "v m/s", "CoT imp. + incl.", "paper",
                                 "v m/s"], rows))
     red = t5.get("cot_reduction_20deg_pct")
-    L += ["", f"CoT reduction at 20 deg by impedance + inclination: **{bx.fmt_num(red, 3)} %** "
+    L += ["", f"CoT reduction at 20 deg by impedance + inclination: **{fmt_num(red, 3)} %** "
           f"(paper {paper.COT_REDUCTION_20DEG_PCT} %).", ""]
     return L + _figure(figures, "table_v", "Table V", before=False)
 
@@ -154,18 +154,18 @@ def _limits(a: Mapping, figures: Mapping[str, str]) -> list[str]:
         pl = paper.LIMITS_DEG[label]
         rows.append([label, _lim(k.get("walk", {})), f"{pl['walk']:g} deg", _lim(k.get("static", {})),
                      f"{pl['static']:g} deg"])
-    L.append(bx.markdown_table(["controller", "walks up to (first failure)", "paper", "stands up to (first failure)",
+    L.append(markdown_table(["controller", "walks up to (first failure)", "paper", "stands up to (first failure)",
                                 "paper"], rows))
     for kind, title in (("walk", "Walking runs"), ("static", "Standing runs")):
         rows = _judgement_rows((label, j) for label in LABELS
                                for j in lim["controllers"].get(label, {}).get(kind, {}).get("angles", []))
         if rows:
-            L += ["", f"{title}:", "", bx.markdown_table(["controller", "deg", "success", "why"], rows)]
+            L += ["", f"{title}:", "", markdown_table(["controller", "deg", "success", "why"], rows)]
     if lim.get("edge"):
         rows = _judgement_rows((label, j) for label, js in lim["edge"].items() for j in js)
         L += ["", "Walking onto the incline from the flat floor (`slope_<deg>` scenarios, 0.6 m run-up: the concave "
               "edge at the incline's foot is part of the test; not a paper number):", "",
-              bx.markdown_table(["controller", "deg", "success", "why"], rows)]
+              markdown_table(["controller", "deg", "success", "why"], rows)]
     return L + _figure(figures, "incline", "Incline limits")
 
 
@@ -189,17 +189,17 @@ def _variance_table(tb: Mapping) -> str:
         if not isinstance(p, dict):
             continue
         v, w = s.get(seg, {}), s_all.get(seg, {})
-        rows.append([seg, bx.fmt_num(v.get("s_roll_pct"), 3), bx.fmt_num(w.get("s_roll_pct"), 3),
-                     f"{p['s_roll_pct']:g}", bx.fmt_num(v.get("s_pitch_pct"), 3),
-                     bx.fmt_num(w.get("s_pitch_pct"), 3), f"{p['s_pitch_pct']:g}"])
-    return bx.markdown_table(["segment", "S_roll % (same terrain)", "S_roll % (all runs)", "paper",
+        rows.append([seg, fmt_num(v.get("s_roll_pct"), 3), fmt_num(w.get("s_roll_pct"), 3),
+                     f"{p['s_roll_pct']:g}", fmt_num(v.get("s_pitch_pct"), 3),
+                     fmt_num(w.get("s_pitch_pct"), 3), f"{p['s_pitch_pct']:g}"])
+    return markdown_table(["segment", "S_roll % (same terrain)", "S_roll % (all runs)", "paper",
                               "S_pitch % (same terrain)", "S_pitch % (all runs)", "paper"], rows)
 
 
 def _testbed_cot(tb: Mapping) -> list[str]:
     ca = tb["cot_A"]
     L = ["", f"CoT in segment A: impedance + inclination {_pm(ca[IMPEDANCE.label])}, position "
-         f"{_pm(ca[POSITION.label])}; reduction **{bx.fmt_num(tb.get('cot_reduction_A_pct'), 3)} %** (paper "
+         f"{_pm(ca[POSITION.label])}; reduction **{fmt_num(tb.get('cot_reduction_A_pct'), 3)} %** (paper "
          f"{paper.TESTBED['cot_reduction_A_pct']} %). Whole run: impedance + inclination "
          f"{_pm(tb['cot_whole'][IMPEDANCE.label])}, position from the start "
          f"{_pm(tb['cot_whole'][POSITION.label])}.", ""]
@@ -216,10 +216,10 @@ def _testbed_cot(tb: Mapping) -> list[str]:
 
 def _testbed_runs(tb: Mapping) -> str:
     rows = [[r["controller"], position_run_name(r["tag"], "from start"), str(r["seed"]),
-             r["status"], f"{r['start_x_m']:.2f}", bx.fmt_num(r["end_x_m"], 3), bx.fmt_num(r["cot"], 3),
-             " / ".join(bx.fmt_num(v, 3) for v in r["segment_cot"].values()), pct(r["torque_limit_hit_fraction"])]
+             r["status"], f"{r['start_x_m']:.2f}", fmt_num(r["end_x_m"], 3), fmt_num(r["cot"], 3),
+             " / ".join(fmt_num(v, 3) for v in r["segment_cot"].values()), pct(r["torque_limit_hit_fraction"])]
             for r in tb["runs"]]
-    return bx.markdown_table(["controller", "run", "seed", "status", "start x m", "end x m", "CoT",
+    return markdown_table(["controller", "run", "seed", "status", "start x m", "end x m", "CoT",
                               f"CoT {' / '.join(tb['segments'])}", "% at torque limit"], rows)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from weaver_sandbox.studies import batch as bx
+from weaver_sandbox.studies.batch.tables import fmt_num
 
 
 def angles(controllers: Mapping, label: str, kind: str) -> dict[float, dict]:
@@ -31,7 +31,7 @@ def static_text(j) -> str:
 
 def pct(fraction) -> str:
     """A fraction as a percentage, 2 significant digits ("-" if missing)."""
-    return bx.fmt_num(None if fraction is None else 100.0 * float(fraction), 2)
+    return fmt_num(None if fraction is None else 100.0 * float(fraction), 2)
 
 
 def position_run_name(tag: str, start: str) -> str:

@@ -9,7 +9,9 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from weaver_sandbox.io.results import atomic_write_text
-from weaver_sandbox.studies.batch import csv_text, metric_stats, to_float
+from weaver_sandbox.studies.batch import metric_stats
+from weaver_sandbox.studies.batch.stats import to_float
+from weaver_sandbox.studies.batch.tables import csv_text
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun
 from weaver_sandbox.studies.sweep.records import load_records, write_written
 from weaver_sandbox.viz.sweep import plot_sweep

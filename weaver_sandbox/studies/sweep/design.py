@@ -21,7 +21,8 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from weaver_sandbox.studies.batch import RunSpec, check_controller, run_seed
+from weaver_sandbox.studies.batch import RunSpec, run_seed
+from weaver_sandbox.studies.batch.spec import check_controller
 from weaver_sandbox.studies.sweep.model import MAX_RUNS, SweepError, SweepFile, fail
 
 

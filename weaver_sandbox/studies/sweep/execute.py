@@ -11,7 +11,8 @@ from pathlib import Path
 
 from weaver_sandbox.io.outdir import Report, claimed_folder
 from weaver_sandbox.io.results import atomic_write_json
-from weaver_sandbox.studies.batch import Pool, completed, make_pool
+from weaver_sandbox.studies.batch import Pool, make_pool
+from weaver_sandbox.studies.batch.pool import completed
 from weaver_sandbox.studies.sweep.aggregate import aggregate
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun
 from weaver_sandbox.studies.sweep.model import SweepError, one_line

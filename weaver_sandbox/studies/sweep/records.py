@@ -7,7 +7,8 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from weaver_sandbox.io.results import atomic_write_json, json_safe, read_json_record
-from weaver_sandbox.studies.batch import RunRecord, ordered_metrics
+from weaver_sandbox.studies.batch import RunRecord
+from weaver_sandbox.studies.batch.run_folder import ordered_metrics
 from weaver_sandbox.studies.sweep.design import Sweep, SweepRun
 
 #: Keys of a run record that differ between two executions of the same run (timing, host).
