@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.params import FloatPair, StrictModel
@@ -224,29 +224,3 @@ class HardwareConfig(StrictModel):
                 if servo.id == dxl_id:
                     return f"{leg}.{name}"
         return f"id {dxl_id}"
-
-
-
-def load_hardware_config(path: str | Path | None = None, **overrides) -> HardwareConfig:
-    """Read and validate a hardware config; ``None`` gives the defaults. ``overrides`` replace top-level keys.
-
-    Raises :class:`HardwareConfigError` naming the file, the key and the problem.
-    """
-    from weaver_sandbox.config.errors import validation_problems
-    from weaver_sandbox.config.loader import read_yaml_mapping
-
-    source = "defaults" if path is None else str(path)
-    data: dict = {}
-    if path is not None:
-        data = read_yaml_mapping(path, what="hardware settings", empty_ok=True,
-                                 error=lambda file, problems: _error(file, *problems[0]))
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        return HardwareConfig.model_validate(data)
-    except ValidationError as exc:
-        raise _error(source, *validation_problems(exc, data, HardwareConfig)[0]) from None
-
-
-def _error(file: str, key: str, problem: str) -> HardwareConfigError:
-    """The first problem of a hardware config file (the one loader's ``(key, problem)``), as raised."""
-    return HardwareConfigError(problem, file=file, key=key)

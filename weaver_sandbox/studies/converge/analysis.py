@@ -18,6 +18,7 @@ import numpy as np
 from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies import experiments as ex
+from weaver_sandbox.studies.batch.stats import to_float
 from weaver_sandbox.studies.converge.grid import REFERENCE, Case, Setting, spec_tag
 
 #: Relative band within which a metric counts as unchanged (the issue's 3 %).
@@ -34,7 +35,7 @@ MIN_SPEEDUP = 1.2
 
 
 def _num(v) -> float | None:
-    f = bx.to_float(v)
+    f = to_float(v)
     return f if f is not None and math.isfinite(f) else None
 
 

@@ -16,15 +16,17 @@ from weaver_sandbox.studies.batch import (
     RunSpec,
     aggregate,
     derive_seeds,
+    run_overrides,
+    variance_reduction_table,
+)
+from weaver_sandbox.studies.batch.stats import group_records
+from weaver_sandbox.studies.batch.tables import (
     fmt_num,
     fmt_stats,
     fmt_statuses,
-    group_records,
     markdown_table,
     records_csv,
-    run_overrides,
     summary_csv,
-    variance_reduction_table,
 )
 from weaver_sandbox.studies.experiments.sets import ControllerSet, reference_set, slug
 
@@ -90,7 +92,7 @@ def comparison_markdown(summary: Mapping, s_table: Mapping, reference_label: str
 def comparison_plots(records: Sequence[RunRecord], folder: Path, reference_label: str) -> list[Path]:
     """Per scenario: metric comparison with error bars, roll/pitch, phase planes, and along-x CoT for
     terrains with segments."""
-    from weaver_sandbox.io import plots
+    from weaver_sandbox.viz import plots
 
     written = []
     for sc, by_label in group_records(records).items():
