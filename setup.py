@@ -2,6 +2,10 @@
 
 from setuptools import find_packages, setup
 
+#: Top-level data folders and the files of each that a wheel carries.
+DATA_FOLDERS = {"scenarios": "*.yaml", "urdf": "*.urdf", "sweeps": "*.yaml"}
+DATA_PACKAGES = [f"weaver_sandbox.assets.{folder}" for folder in DATA_FOLDERS]
+
 setup(
     name="weaver-sandbox",
     version="0.1.0",
@@ -9,7 +13,12 @@ setup(
     long_description=open("README.md", encoding="utf-8").read(),
     long_description_content_type="text/markdown",
     python_requires=">=3.10",
-    packages=find_packages(include=["weaver_sandbox", "weaver_sandbox.*"]),
+    # The top-level data folders ship inside the package as weaver_sandbox/assets/<folder>/ (found there by
+    # weaver_sandbox.assets.data_dir), so a wheel runs `weaver run flat` from any folder.
+    packages=[*find_packages(include=["weaver_sandbox", "weaver_sandbox.*"]), *DATA_PACKAGES],
+    package_dir={f"weaver_sandbox.assets.{folder}": folder for folder in DATA_FOLDERS},
+    package_data={"weaver_sandbox": ["py.typed"], "weaver_sandbox.hardware": ["weaver.yaml"],
+                  **{f"weaver_sandbox.assets.{folder}": [pattern] for folder, pattern in DATA_FOLDERS.items()}},
     include_package_data=True,
     install_requires=[
         "numpy>=1.24",

@@ -20,7 +20,8 @@ from weaver_sandbox.cli.compare import scheduler_option
 @click.option("--dry-run", is_flag=True, help="Validate the sweep and list its design; run nothing.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG plots.")
 def sweep(sweep_file, out_dir, workers, scheduler, dry_run, no_plots):
-    """Run every scenario variant of SWEEP.yaml (see weaver_sandbox/studies/sweep/ for the format) and
+    """Run every scenario variant of SWEEP.yaml (see weaver_sandbox/studies/sweep/ for the format; a bare
+    name such as impedance_grid is one of the example sweeps shipped with the package) and
     aggregate the results into OUT/sweep.csv, OUT/summary.csv and plots. Finished runs are kept in
     OUT/runs/, so an interrupted sweep continues where it stopped when run again."""
     from weaver_sandbox.studies import batch

@@ -14,11 +14,9 @@ from pathlib import Path
 
 import click
 
+from weaver_sandbox.assets import DEFAULT_URDF
 from weaver_sandbox.cli.common import UserInputError
 from weaver_sandbox.io.outfile import file_problem, short
-
-#: The checked-in URDF, relative to the repository root.
-DEFAULT_URDF = Path(__file__).resolve().parents[2] / "urdf" / "weaver.urdf"
 
 
 def _tmp_path(path: Path) -> Path:

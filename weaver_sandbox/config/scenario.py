@@ -22,7 +22,6 @@ validates without importing any plug-in file: its terrain section stays an
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, SerializeAsAny, ValidationError, ValidationInfo, field_validator
 
+from weaver_sandbox.assets import SCENARIO_DIR, is_builtin_name
 from weaver_sandbox.config.controller import ControllerSelection
 from weaver_sandbox.config.errors import allowed_hint, validation_problems
 from weaver_sandbox.config.loader import ConfigError, read_yaml_mapping
@@ -53,7 +53,6 @@ from weaver_sandbox.sim.terrain.base import TerrainConfig
 from weaver_sandbox.sim.terrain.flat import FlatTerrainConfig
 
 #: The repository's folder of built-in scenarios.
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 #: Longest ``description`` of a scenario or sweep file (characters): a paragraph, not a document.
 MAX_DESCRIPTION_CHARS = 4000
 #: Longest scenario name or path taken (longer ones are refused before the file system is asked).
@@ -163,7 +162,7 @@ def _resolve(path_or_name: str | Path) -> tuple[Path, str, bool]:
     if len(text) > MAX_PATH_CHARS:
         raise ScenarioError(one_line(text, MAX_QUOTED_CHARS),
                             [("", f"name or path longer than {MAX_PATH_CHARS} characters")])
-    bare = not isinstance(path_or_name, Path) and re.fullmatch(r"[A-Za-z0-9_\-]+", text) is not None
+    bare = not isinstance(path_or_name, Path) and is_builtin_name(text)
     path = SCENARIO_DIR / f"{text}.yaml" if bare else Path(path_or_name).expanduser()
     try:
         shown = str(path.resolve().relative_to(Path.cwd()))

@@ -44,6 +44,7 @@ with quiet_stdout_fd((1, 2)):
     import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from weaver_sandbox.assets import DEFAULT_URDF
 from weaver_sandbox.core import paper
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import (
@@ -62,8 +63,6 @@ from weaver_sandbox.sim.imu_model import ImuModel
 from weaver_sandbox.sim.pose import cross3, ground_plane_tilt, quaternion_matrix, rpy_from_quaternion
 from weaver_sandbox.sim.servo_model import PidGains, ServoBank, quantise_position_rad
 
-#: The generated URDF (``weaver urdf``), relative to the repository root.
-DEFAULT_URDF = Path(__file__).resolve().parents[2] / "urdf" / "weaver.urdf"
 DEFAULT_CONTROL_DT_S = 1.0 / paper.SERVO_BUS_RATE_HZ
 DEFAULT_SUBSTEPS = 26
 DEFAULT_PHYSICS_DT_S = DEFAULT_CONTROL_DT_S / DEFAULT_SUBSTEPS

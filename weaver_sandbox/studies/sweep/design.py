@@ -11,7 +11,6 @@ import hashlib
 import itertools
 import math
 import os
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
+from weaver_sandbox.assets import SWEEP_DIR, is_builtin_name
 from weaver_sandbox.studies.batch import RunSpec, run_seed
 from weaver_sandbox.studies.batch.spec import check_controller
 from weaver_sandbox.studies.sweep.model import MAX_RUNS, SweepError, SweepFile, fail
@@ -104,7 +104,7 @@ def load_sweep(path: str | os.PathLike, *, check_controllers: bool = True, impor
     Raises :class:`SweepError` (one line) for a bad file, a bad key or value, or a run whose
     scenario or controller parameters would be rejected.
     """
-    path = Path(path)
+    path = builtin_sweep(path) if isinstance(path, str) and is_builtin_name(path) else Path(path)
     data = _read_yaml(path)
     try:
         spec = SweepFile.model_validate(data)
@@ -114,6 +114,16 @@ def load_sweep(path: str | os.PathLike, *, check_controllers: bool = True, impor
     if check_controllers:
         _check_controllers(path, runs, import_files)
     return Sweep(path=path, name=spec.name or path.stem, spec=spec, runs=runs)
+
+
+def builtin_sweep(name: str) -> Path:
+    """The example sweep file ``name`` (``weaver sweep impedance_grid``); a name that is not one is a
+    :class:`SweepError` listing the examples."""
+    path = SWEEP_DIR / f"{name}.yaml"
+    if not path.is_file():
+        names = ", ".join(sorted(p.stem for p in SWEEP_DIR.glob("*.yaml"))) or "none"
+        raise fail(path, "", f"no such example sweep (allowed: {names})")
+    return path
 
 
 def _expand(path: Path, spec: SweepFile, import_files: bool = True) -> list[SweepRun]:
@@ -159,7 +169,7 @@ def _where(index: int, base: str, params: dict[str, Any]) -> str:
 
 def _base_ref(base: str, sweep_path: Path) -> str | Path:
     """A bare name is a built-in scenario; anything else a path, relative to the sweep file's folder."""
-    if re.fullmatch(r"[A-Za-z0-9_\-]+", base):
+    if is_builtin_name(base):
         return base
     p = Path(base).expanduser()
     return p if p.is_absolute() else (sweep_path.parent / p).resolve()
