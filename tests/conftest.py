@@ -10,6 +10,8 @@
   ``slow`` are collected first (each group in file order), so the two processes take the long
   simulations in turn at the start and the many short tests at the end even out their finishing
   times (longest first, as in list scheduling).
+
+The suite's shared fixtures live here, its shared plain helpers in tests/support/ (tests/README.md).
 """
 
 import signal
@@ -34,3 +36,14 @@ def _sigint_disposition_is_kept(request):
     if after is not before:
         signal.signal(signal.SIGINT, before)
         pytest.fail(f"{request.node.nodeid} left SIGINT set to {after!r} (was {before!r})", pytrace=False)
+
+
+@pytest.fixture
+def client():
+    """A PyBullet physics server of its own (DIRECT: headless, in this process), disconnected after the test."""
+    import pybullet  # imported here: most tests never touch PyBullet
+    from pybullet_utils.bullet_client import BulletClient
+
+    c = BulletClient(connection_mode=pybullet.DIRECT)
+    yield c
+    c.disconnect()

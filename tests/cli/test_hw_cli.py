@@ -17,9 +17,9 @@ from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 from weaver_sandbox.hardware.tools import probe_bus
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
+from support.rig import BASE
 
-BASE = load_hardware_config()
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 
 @pytest.fixture

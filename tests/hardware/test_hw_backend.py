@@ -7,7 +7,6 @@ tests check that no out-of-limit or non-finite goal ever does.
 
 import numpy as np
 import pytest
-from test_hw_rig import BASE, Q_START, RATE_HZ, _run_until_stop, assert_bus_goals_within_limits, rig
 
 from weaver_sandbox.core.controllers import build_controller, ramped_command
 from weaver_sandbox.core.interface import RobotInterface, SupportsPidGains
@@ -20,6 +19,8 @@ from weaver_sandbox.hardware.loop import StanceRamp, StanceThen, run_loop
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import CommunicationLost, HardwareFault, NonFiniteGoal, SafetyStop, StartRefused
 from weaver_sandbox.hardware.tools import probe_bus
+
+from support.rig import BASE, Q_START, RATE_HZ, assert_bus_goals_within_limits, rig, run_until_stop
 
 pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
@@ -209,7 +210,7 @@ def test_lost_servo_mid_run_bounded_retries_then_hold_then_torque_off():
         obs = robot.read()  # inside the window: the last good observation, flagged stale
         assert robot.status.stale and obs.t_s == t_fault
         with pytest.raises(CommunicationLost, match=r"id 54 \(middle_right.tibia\)"):
-            _run_until_stop(robot)
+            run_until_stop(robot)
         elapsed = robot._clock() - robot._t0 - t_fault
         stats = robot.tick_stats()
         assert robot.holding and stats.failed_reads >= 2
@@ -270,14 +271,14 @@ def test_persistent_bad_crc_stops():
     with rig() as (emu, cfg), DynamixelRobot(cfg) as robot:
         emu.inject(Fault(FaultKind.CORRUPT_CRC, 15))
         with pytest.raises(CommunicationLost):
-            _run_until_stop(robot)
+            run_until_stop(robot)
 
 
 def test_slow_replies_stop_with_communication_lost():
     with rig() as (emu, cfg), DynamixelRobot(cfg) as robot:
         emu.inject(Fault(FaultKind.SLOW, None, 2.0))  # 30 x 2 ms: far beyond the sync read timeout (~25 ms)
         with pytest.raises(CommunicationLost, match="no status packet|Incorrect status packet"):
-            _run_until_stop(robot)
+            run_until_stop(robot)
 
 
 def test_hardware_error_mid_run_is_decoded_and_stops():
@@ -287,7 +288,7 @@ def test_hardware_error_mid_run_is_decoded_and_stops():
             robot.step()
         emu.inject(Fault(FaultKind.HW_ERROR, 44, float(pr.HardwareError.OVERLOAD)))
         with pytest.raises(HardwareFault, match=r"front_right.tibia: hardware error overload \(status 0x20\)"):
-            _run_until_stop(robot)
+            run_until_stop(robot)
         assert not robot.holding
         assert not any(s.torque_enabled for s in emu.snapshot().values())  # torque_off safe state, at once
 
@@ -302,11 +303,11 @@ def test_temperature_warning_then_stop_and_voltage_stop():
         assert [f.kind for f in robot.findings] == ["temperature"] and robot.findings[0].severity == "warning"
         emu.inject(Fault(FaultKind.OVERHEAT, 13, 78.0))
         with pytest.raises(HardwareFault, match="front_left.femur: 78 C above the stop limit"):
-            _run_until_stop(robot)
+            run_until_stop(robot)
     with rig() as (emu, cfg), DynamixelRobot(cfg) as robot:
         emu.set_supply_voltage(12.0)
         with pytest.raises(HardwareFault, match=r"input 12.0 V outside \[12.8, 16.8\] V"):
-            _run_until_stop(robot)
+            run_until_stop(robot)
 
 
 def test_expired_bus_watchdog_is_a_stop_then_rearmed_for_the_hold_then_torque_off():

@@ -1,12 +1,13 @@
 """The bus layer: the per-tick indirect block and the packets the adapter refuses to send."""
 
 import pytest
-from test_hw_rig import rig
 
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.bus import TICK_BLOCK_BYTES
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import SafetyStop
+
+from support.rig import rig
 
 pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 

@@ -15,19 +15,17 @@ import time
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from test_hw_rig import rig
 
 from weaver_sandbox.cli import main
-from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 from weaver_sandbox.hardware.loop import StanceRamp, run_loop
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import StartRefused
 
-pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
+from support.rig import BASE, rig
 
-BASE = load_hardware_config()
+pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
 
 def _config_file(tmp_path, watchdog_ms=300):

@@ -2,11 +2,12 @@
 does not: a host that starves the emulator must not make a healthy servo look missing."""
 
 import pytest
-from test_hw_rig import _run_until_stop, rig
 
 from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.robot import DynamixelRobot
 from weaver_sandbox.hardware.safety import CommunicationLost
+
+from support.rig import rig, run_until_stop
 
 pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
@@ -18,4 +19,4 @@ def test_start_up_waits_for_a_late_servo_that_the_run_would_not_wait_for():
     with rig() as (emu, cfg):
         emu.inject(Fault(FaultKind.SLOW, 35, 30.0))
         with DynamixelRobot(cfg) as robot, pytest.raises(CommunicationLost, match="id 35"):
-            _run_until_stop(robot)
+            run_until_stop(robot)

@@ -5,10 +5,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_sim_world import BANNER, captured_fds
 
 from weaver_sandbox.config.scenario import load_scenario
 from weaver_sandbox.studies.runner import run_scenario
+
+from support.fds import BANNER, captured_fds
 
 SCENARIOS = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "scenarios").glob("*.yaml"))
 STANDING = ["duration_s=1.0", "command.forward_mps=0.0", "command.lateral_mps=0.0", "command.yaw_rate_deg_s=0.0"]

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import ctypes
-import os
-import tempfile
 import time
 
 import numpy as np
@@ -27,6 +24,8 @@ from weaver_sandbox.sim.materials import RUBBER_ON
 from weaver_sandbox.sim.servo_model import ServoBank
 from weaver_sandbox.sim.world import DEFAULT_SUBSTEPS, SimRobot, substeps_for
 
+from support.fds import BANNER, captured_fds
+
 pytestmark = pytest.mark.sim
 
 
@@ -44,32 +43,6 @@ class Stand:
 
 
 STAND_S = 3.0
-#: PyBullet's DIRECT connection prints this banner from C; anything else on stdout/stderr is a warning.
-BANNER = "argv[0]="
-
-
-@contextlib.contextmanager
-def captured_fds():
-    """Capture what C and Python write to file descriptors 1 and 2; yields a list filled on exit."""
-    out: list[str] = []
-    libc = ctypes.CDLL(None)
-    with tempfile.TemporaryFile(mode="w+b") as sink:
-        saved = [os.dup(1), os.dup(2)]
-        libc.fflush(None)
-        os.dup2(sink.fileno(), 1)
-        os.dup2(sink.fileno(), 2)
-        try:
-            yield out
-        finally:
-            libc.fflush(None)
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            for fd in saved:
-                os.close(fd)
-            sink.seek(0)
-            out.extend(sink.read().decode(errors="replace").splitlines())
-
-
 def stand(sim: SimRobot, duration_s: float) -> dict[str, np.ndarray]:
     """Hold the stance with the test-only Stand loop; one row per control tick."""
     controller = Stand()

@@ -129,16 +129,6 @@ def _link_index(client, body) -> dict[str, int]:
     return {client.getJointInfo(body, j)[12].decode(): j for j in range(client.getNumJoints(body))}
 
 
-@pytest.fixture()
-def client():
-    import pybullet
-    from pybullet_utils.bullet_client import BulletClient
-
-    c = BulletClient(connection_mode=pybullet.DIRECT)
-    yield c
-    c.disconnect()
-
-
 def _matrix(quat) -> np.ndarray:
     x, y, z, w = quat
     return np.array([

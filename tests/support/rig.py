@@ -1,4 +1,4 @@
-"""The shared rig of the hardware tests: an emulator on a pty and a matching config (no tests here)."""
+"""The rig of the hardware tests: an emulator of the 30-servo bus on a pty and a matching config."""
 
 from contextlib import contextmanager
 
@@ -8,8 +8,11 @@ from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 
+#: The hardware config loaded with no file and no overrides.
 BASE = load_hardware_config()
+#: Control rate of the rig (Hz).
 RATE_HZ = 150.0  # the in-process bus cycle (read + write of 30 servos) takes ~5 ms
+#: The emulated servos' start angles (rad), one row per leg: a fixed, irregular pose.
 Q_START = np.random.default_rng(7).uniform(-0.25, 0.25, (6, 5))
 
 
@@ -27,6 +30,7 @@ def rig(initial_q=Q_START, seed=0, **overrides):
 
 
 def tick_range(cfg):
+    """The lowest and highest goal (encoder ticks) of each servo ID that the joint limits allow."""
     lo, hi = cfg.joint_limits_rad()
     a = pr.rad_to_ticks(lo, cfg.direction_array(), cfg.zero_offset_array())
     b = pr.rad_to_ticks(hi, cfg.direction_array(), cfg.zero_offset_array())
@@ -35,6 +39,7 @@ def tick_range(cfg):
 
 
 def assert_bus_goals_within_limits(emu, cfg):
+    """Every goal position that reached the emulated bus lies within its servo's tick range."""
     low, high = tick_range(cfg)
     log = emu.goal_log()
     assert log, "no goal reached the bus"
@@ -42,7 +47,8 @@ def assert_bus_goals_within_limits(emu, cfg):
         assert low[g.dxl_id] <= g.ticks <= high[g.dxl_id], g
 
 
-def _run_until_stop(robot, ticks=400):
+def run_until_stop(robot, ticks=400):
+    """Run the read-write-step loop, holding the last goal, until a safety stop is raised (at most ``ticks``)."""
     for _ in range(ticks):
         robot.read()
         robot.write_goal_positions(robot.last_goal_rad)

@@ -2,10 +2,7 @@
 and height_at agrees with ray tests against the built geometry (heightfield offset, slope headings,
 stones), and the testbed has the paper's segment height differences."""
 
-import ctypes
 import math
-import os
-import tempfile
 
 import numpy as np
 import pybullet
@@ -26,53 +23,17 @@ from weaver_sandbox.sim.terrain.geometry import (
 from weaver_sandbox.sim.terrain.slope import SlopeTerrain
 from weaver_sandbox.sim.terrain.stones import HULL_MARGIN_M
 
+from support.fds import captured_fd_output
+from support.terrain import ray_heights
+
 TERRAIN_TYPES = available()
 
 pytestmark = pytest.mark.sim
 
 
-@pytest.fixture
-def client():
-    c = BulletClient(connection_mode=pybullet.DIRECT)
-    yield c
-    c.disconnect()
-
-
-def captured_fd_output(fn) -> str:
-    """Run ``fn`` with the process's stdout and stderr file descriptors redirected; return the text
-    (PyBullet's C code prints there, bypassing Python's sys.stdout)."""
-    libc = ctypes.CDLL(None)
-    saved = [os.dup(1), os.dup(2)]
-    with tempfile.TemporaryFile() as sink:
-        libc.fflush(None)
-        os.dup2(sink.fileno(), 1)
-        os.dup2(sink.fileno(), 2)
-        try:
-            fn()
-        finally:
-            libc.fflush(None)
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            for fd in saved:
-                os.close(fd)
-        sink.seek(0)
-        return sink.read().decode(errors="replace")
-
-
 def terrain_of(kind: str, seed: int = 0, start: Start | None = None, **fields):
     config = validate_scenario({"name": "t", "terrain": {"type": kind, **fields}}).terrain
     return make_terrain(config, np.random.default_rng(seed), start)
-
-
-def ray_heights(client, x, y) -> np.ndarray:
-    """World z of the first hit straight down at each (x, y); nan where nothing is hit."""
-    out = []
-    for k in range(0, len(x), 1000):
-        xs, ys = x[k:k + 1000], y[k:k + 1000]
-        hits = client.rayTestBatch([[a, b, 10.0] for a, b in zip(xs, ys, strict=True)],
-                                   [[a, b, -1.0] for a, b in zip(xs, ys, strict=True)])
-        out.extend(h[3][2] if h[0] >= 0 else np.nan for h in hits)
-    return np.array(out)
 
 
 def mismatch_m(terrain, rays: np.ndarray, x: np.ndarray, y: np.ndarray, slack_xy_m: float = 0.0) -> np.ndarray:

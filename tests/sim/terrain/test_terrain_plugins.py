@@ -11,10 +11,11 @@ import numpy as np
 import pybullet
 import pytest
 from pybullet_utils.bullet_client import BulletClient
-from test_terrain import ray_heights
 
 from weaver_sandbox.config.scenario import ScenarioError, load_scenario
 from weaver_sandbox.sim.terrain import make_terrain
+
+from support.terrain import ray_heights
 
 pytestmark = pytest.mark.sim
 
