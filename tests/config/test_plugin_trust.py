@@ -14,7 +14,8 @@ from weaver_sandbox.cli import main as weaver_cli
 from weaver_sandbox.config.scenario import ScenarioError, load_scenario
 from weaver_sandbox.studies.sweep import SweepError, load_sweep
 
-ROOT = Path(__file__).resolve().parents[1]
+from support.paths import REPO_ROOT
+
 LINE_MAX = 1200  # one bounded line: far below any echo of a megabyte input
 
 EVIL = '''
@@ -57,7 +58,7 @@ def _scenario(folder: Path, leg: str, name: str = "s.yaml") -> Path:
 
 def _cli(args, cwd=None):
     return subprocess.run([sys.executable, "-m", "weaver_sandbox", *args], capture_output=True, text=True,
-                          cwd=cwd, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg"})
+                          cwd=cwd, env={"PYTHONPATH": str(REPO_ROOT), "PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg"})
 
 
 # ----------------------------------------------------------------------------- confinement of file plug-ins
@@ -112,8 +113,8 @@ def test_a_module_target_in_a_file_is_refused_unless_installed(tmp_path):
 
 
 def test_a_terrain_file_plugin_outside_the_folder_is_refused(tmp_path):
-    data = yaml.safe_load((ROOT / "tutorials" / "my_stairs.yaml").read_text())
-    data["terrain"]["type"] = f"{ROOT / 'tutorials' / 'my_stairs.py'}:Stairs"
+    data = yaml.safe_load((REPO_ROOT / "tutorials" / "my_stairs.yaml").read_text())
+    data["terrain"]["type"] = f"{REPO_ROOT / 'tutorials' / 'my_stairs.py'}:Stairs"
     path = tmp_path / "stairs.yaml"
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ScenarioError) as info:
@@ -130,7 +131,7 @@ def test_an_operator_target_in_a_file_is_refused(tmp_path):
 
 
 def test_the_tutorials_name_their_plugins_inside_their_folder():
-    sc = load_scenario(ROOT / "tutorials" / "my_stairs.yaml")
+    sc = load_scenario(REPO_ROOT / "tutorials" / "my_stairs.yaml")
     assert type(sc.terrain).__name__ == "StairsConfig"
 
 
@@ -166,7 +167,7 @@ def test_validation_only_loading_does_not_import_a_file_plugin(tmp_path):
     path = _scenario(folder, "evil.py:Evil")
     s = load_scenario(path, import_files=False)
     assert s.controller.leg.endswith("evil.py:Evil") and not _imported(folder)
-    stairs = load_scenario(ROOT / "tutorials" / "my_stairs.yaml", import_files=False)
+    stairs = load_scenario(REPO_ROOT / "tutorials" / "my_stairs.yaml", import_files=False)
     assert stairs.terrain.type.endswith("my_stairs.py:Stairs")
 
 

@@ -28,7 +28,7 @@ from weaver_sandbox.studies.batch.spec import ExperimentInputError
 from weaver_sandbox.studies.reproduce.readme import ReadmeError
 from weaver_sandbox.studies.sweep.model import SweepError
 
-ROOT = Path(__file__).resolve().parents[1]
+from support.paths import REPO_ROOT
 
 BUGGY = '''
 from weaver_sandbox.core.controllers.position import PositionLegController
@@ -59,7 +59,7 @@ def _buggy_plugin(folder: Path, error: str) -> Path:
 
 def _cli(args, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "weaver_sandbox.entry", *args], capture_output=True, text=True,
-                          cwd=cwd, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg"},
+                          cwd=cwd, env={"PYTHONPATH": str(REPO_ROOT), "PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg"},
                           timeout=600)
 
 

@@ -15,8 +15,9 @@ import re
 import subprocess
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-DESIGN = ROOT / "docs" / "design"
+from support.paths import REPO_ROOT
+
+DESIGN = REPO_ROOT / "docs" / "design"
 
 LINK = re.compile(r"!?\[(?:[^\]\[]|\[[^\]]*\])*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 FENCE = re.compile(r"^\s*(```|~~~)")
@@ -29,9 +30,9 @@ STATUS = re.compile(r"^Status: (current|superseded by (D-\d{3}))$")
 
 def markdown_files() -> list[Path]:
     """The markdown files whose links are checked."""
-    files = [ROOT / "README.md", ROOT / "ARCHITECTURE.md"]
-    files += sorted((ROOT / "tutorials").glob("*.md"))
-    files += sorted((ROOT / "docs").rglob("*.md"))
+    files = [REPO_ROOT / "README.md", REPO_ROOT / "ARCHITECTURE.md"]
+    files += sorted((REPO_ROOT / "tutorials").glob("*.md"))
+    files += sorted((REPO_ROOT / "docs").rglob("*.md"))
     return [f for f in files if f.is_file()]
 
 
@@ -86,7 +87,7 @@ def broken_links() -> list[str]:
                     continue  # a URL (http:, mailto:, ...): not checked, no network
                 path_part, _, anchor = target.partition("#")
                 dest = md if not path_part else (md.parent / path_part).resolve()
-                where = f"{md.relative_to(ROOT)}:{lineno}: {target}"
+                where = f"{md.relative_to(REPO_ROOT)}:{lineno}: {target}"
                 if not dest.exists():
                     problems.append(f"{where} (no such file)")
                 elif anchor and dest.suffix == ".md" and anchor.lower() not in anchors(dest, cache):
@@ -111,11 +112,11 @@ def design_entries() -> list[tuple[str, str, str, str]]:
 
 def repository_files() -> list[Path]:
     """The tracked text files of the repository (git ls-files), the design record's own files excluded."""
-    out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(["git", "ls-files"], cwd=REPO_ROOT, capture_output=True, text=True, check=True).stdout
     skip = {".png", ".jpg", ".gif", ".mp4", ".pdf", ".npz", ".npy", ".stl", ".csv", ".json"}
     files = []
     for name in out.splitlines():
-        path = ROOT / name
+        path = REPO_ROOT / name
         if path.suffix in skip or not path.is_file() or path.parent == DESIGN:
             continue
         files.append(path)
@@ -164,5 +165,5 @@ def test_every_cited_design_id_exists() -> None:
             continue
         unknown = sorted(set(ID.findall(text)) - defined)
         if unknown:
-            problems.append(f"{path.relative_to(ROOT)}: {', '.join(unknown)}")
+            problems.append(f"{path.relative_to(REPO_ROOT)}: {', '.join(unknown)}")
     assert not problems, "design IDs cited but not defined in docs/design/:\n" + "\n".join(problems)

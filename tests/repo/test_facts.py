@@ -14,7 +14,8 @@ from weaver_sandbox.core.dynamixel import identified
 from weaver_sandbox.core.dynamixel.datasheet import MX64, MX106, SERVOS
 from weaver_sandbox.core.robot import N_JOINTS, WEAVER
 
-PACKAGE = Path(__file__).resolve().parents[1] / "weaver_sandbox"
+from support.paths import PACKAGE_DIR
+
 #: The facts layer: the only homes of the facts below.
 FACTS_LAYER = ("core/paper.py", "core/dynamixel/")
 #: Bus rate 38 Hz, its 30-fold physics rate 1140 Hz, encoder ticks, current unit (A), mass (kg).
@@ -47,7 +48,7 @@ def _coincidence_nodes(tree: ast.Module) -> set[int]:
     return out
 
 
-def bare_facts(path: Path, root: Path = PACKAGE) -> list[str]:
+def bare_facts(path: Path, root: Path = PACKAGE_DIR) -> list[str]:
     """``file:line value`` of every numeric literal in ``path`` equal to a fact (comments and docstrings are
     not numeric literals, so they never count; ``1.0 / 38.0`` does)."""
     tree = ast.parse(path.read_text(), filename=str(path))
@@ -58,8 +59,8 @@ def bare_facts(path: Path, root: Path = PACKAGE) -> list[str]:
 
 
 def test_no_bare_fact_outside_the_facts_layer():
-    files = [p for p in sorted(PACKAGE.rglob("*.py"))
-             if not p.relative_to(PACKAGE).as_posix().startswith(FACTS_LAYER)]
+    files = [p for p in sorted(PACKAGE_DIR.rglob("*.py"))
+             if not p.relative_to(PACKAGE_DIR).as_posix().startswith(FACTS_LAYER)]
     found = [hit for p in files for hit in bare_facts(p)]
     assert not found, "facts re-typed outside core/paper.py and core/dynamixel/ (import them):\n" + "\n".join(found)
 

@@ -8,17 +8,16 @@ modules, so a lazy upward import (e.g. a backend calling the config reader) brea
 
 import shutil
 import subprocess
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from support.paths import REPO_ROOT
 
 
 def test_import_contracts_are_kept():
     exe = shutil.which("lint-imports")
     if exe is None:
         pytest.skip("import-linter is not installed (pip install -e '.[test]')")
-    out = subprocess.run([exe, "--no-cache"], cwd=ROOT, capture_output=True, text=True)
+    out = subprocess.run([exe, "--no-cache"], cwd=REPO_ROOT, capture_output=True, text=True)
     assert out.returncode == 0, out.stdout[-4000:] + out.stderr[-2000:]
     assert "BROKEN" not in out.stdout

@@ -2,13 +2,14 @@
 see tests/test_claims.py); each quoted value must be the one the code uses."""
 
 import re
-from pathlib import Path
 
 from weaver_sandbox.core.impedance_model import DEFAULT_TIME_SCALE
 from weaver_sandbox.core.metrics.cot import ELECTRONICS_POWER_W
 from weaver_sandbox.sim.materials import RUBBER_ON
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+from support.paths import REPO_ROOT
+
+README = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
 
 
 def _g(value: float) -> str:

@@ -1,7 +1,6 @@
 """Every scenario file in scenarios/ loads and simulates one second headless, the robot standing,
 with nothing printed by PyBullet (issue 3)."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,8 +9,9 @@ from weaver_sandbox.config.scenario import load_scenario
 from weaver_sandbox.studies.runner import run_scenario
 
 from support.fds import BANNER, captured_fds
+from support.paths import REPO_ROOT
 
-SCENARIOS = sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "scenarios").glob("*.yaml"))
+SCENARIOS = sorted(p.stem for p in (REPO_ROOT / "scenarios").glob("*.yaml"))
 STANDING = ["duration_s=1.0", "command.forward_mps=0.0", "command.lateral_mps=0.0", "command.yaw_rate_deg_s=0.0"]
 
 

@@ -8,11 +8,12 @@ step with fewer seeds and shorter runs) runs with it: the test checks the steps,
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-TUTORIALS = sorted((Path(__file__).resolve().parents[1] / "tutorials").glob("[0-9][0-9]_*.py"))
+from support.paths import REPO_ROOT
+
+TUTORIALS = sorted((REPO_ROOT / "tutorials").glob("[0-9][0-9]_*.py"))
 QUICK = {p.stem for p in TUTORIALS if '"--quick"' in p.read_text()}  # add_argument("--quick", ...)
 REALTIME = {"09_hardware_dry_run"}  # drives an emulated servo bus paced by the wall clock
 PARAMS = [pytest.param(p, id=p.stem, marks=[pytest.mark.realtime] if p.stem in REALTIME else []) for p in TUTORIALS]

@@ -15,7 +15,9 @@ from weaver_sandbox.core.kinematics import body_from_coxa, nominal_stance_q, rot
 from weaver_sandbox.core.robot import JOINT_NAMES, WEAVER
 from weaver_sandbox.sim import urdf_gen
 
-URDF_PATH = Path(__file__).resolve().parents[1] / "urdf" / "weaver.urdf"
+from support.paths import REPO_ROOT
+
+URDF_PATH = REPO_ROOT / "urdf" / "weaver.urdf"
 
 
 def _links(root):

@@ -5,7 +5,6 @@ processes (compare --workers 2, and a pickled scenario in a fresh interpreter)."
 import pickle
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pybullet
@@ -15,20 +14,20 @@ from pybullet_utils.bullet_client import BulletClient
 from weaver_sandbox.config.scenario import ScenarioError, load_scenario
 from weaver_sandbox.sim.terrain import make_terrain
 
+from support.paths import REPO_ROOT
 from support.terrain import ray_heights
 
 pytestmark = pytest.mark.sim
 
-ROOT = Path(__file__).resolve().parents[1]
-STAIRS = ROOT / "tutorials" / "my_stairs.yaml"
+STAIRS = REPO_ROOT / "tutorials" / "my_stairs.yaml"
 
 
 def test_the_file_target_is_stored_absolute_and_validated_by_its_config(tmp_path):
     sc = load_scenario(STAIRS)
-    assert sc.terrain.type == f"{(ROOT / 'tutorials' / 'my_stairs.py').resolve()}:Stairs"
+    assert sc.terrain.type == f"{(REPO_ROOT / 'tutorials' / 'my_stairs.py').resolve()}:Stairs"
     assert type(sc.terrain).__name__ == "StairsConfig" and sc.terrain.steps == 4
     dumped = sc.dump_resolved(tmp_path / "run" / "scenario.yaml")  # names the file outside its folder (issue 15)
-    assert load_scenario(dumped, plugin_roots=[ROOT / "tutorials"]) == sc
+    assert load_scenario(dumped, plugin_roots=[REPO_ROOT / "tutorials"]) == sc
 
 
 @pytest.mark.parametrize(("override", "key", "problem"), [

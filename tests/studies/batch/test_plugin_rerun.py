@@ -4,7 +4,6 @@ A scenario file may name plug-in files only inside its own folder tree, so a res
 scenario.yaml that named the original file (elsewhere) by absolute path was refused on rerun.
 """
 
-from pathlib import Path
 
 import pytest
 import yaml
@@ -12,7 +11,9 @@ from click.testing import CliRunner
 
 from weaver_sandbox.cli import main
 
-TUTORIALS = Path(__file__).resolve().parents[1] / "tutorials"
+from support.paths import REPO_ROOT
+
+TUTORIALS = REPO_ROOT / "tutorials"
 
 
 def _run(args):

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -22,22 +21,21 @@ from weaver_sandbox.studies.reproduce.analysis import LEFT_TERRAIN, on_terrain_s
 from weaver_sandbox.studies.reproduce.claims import direction_checks
 from weaver_sandbox.studies.reproduce.verdicts import NO, NOT_TESTED, PARTLY, VERDICTS, YES, graded
 
-ROOT = Path(__file__).resolve().parents[1]
-
+from support.paths import REPO_ROOT
 
 # --- README <- records <- checks ---------------------------------------------------------------------
 
 
 def test_readme_block_is_what_the_generator_makes_of_the_committed_records():
-    text = (ROOT / "README.md").read_text()
+    text = (REPO_ROOT / "README.md").read_text()
     assert text.count(readme.BEGIN) == 1 and text.count(readme.END) == 1
-    assert readme.replace_block(text, readme.readme_block(readme.load_records(ROOT))) == text, \
+    assert readme.replace_block(text, readme.readme_block(readme.load_records(REPO_ROOT))) == text, \
         "README.md's reproduction table is stale: run `weaver readme`"
 
 
 @pytest.mark.parametrize("mode", readme.MODES)
 def test_committed_record_verdicts_are_the_checks_of_its_own_numbers(mode):
-    path = readme.record_path(mode, ROOT)
+    path = readme.record_path(mode, REPO_ROOT)
     if not path.is_file():
         pytest.skip(f"no {mode} record committed")
     rec = json.loads(path.read_text())
@@ -71,7 +69,7 @@ def test_readme_check_command_exit_codes(tmp_path):
     bad.write_text(f"{readme.BEGIN}\nstale\n{readme.END}\n")
     res = CliRunner().invoke(main, ["readme", "--check", "--readme", str(bad)])
     assert res.exit_code == 1 and "differs" in res.output
-    res = CliRunner().invoke(main, ["readme", "--check", "--readme", str(ROOT / "README.md")])
+    res = CliRunner().invoke(main, ["readme", "--check", "--readme", str(REPO_ROOT / "README.md")])
     assert res.exit_code == 0, res.output
 
 

@@ -19,9 +19,10 @@ from click.testing import CliRunner
 from weaver_sandbox.cli import main
 from weaver_sandbox.studies import sweep as sw
 
+from support.paths import REPO_ROOT
+
 distributed = pytest.importorskip("dask.distributed")
 
-REPO = Path(__file__).resolve().parents[1]
 #: Two short runs: enough to put work on both workers, short enough for a loaded 2-core machine.
 TINY = {"base": "flat", "set": ["duration_s=0.5"], "grid": {"gait.step_height_m": [0.04, 0.05]}, "seeds": 1,
         "root_seed": 5, "metrics": ["cot", "distance_m"]}
@@ -36,7 +37,7 @@ def _free_port() -> int:
 
 def _start(args: list[str], log: Path) -> subprocess.Popen:
     """``python -m dask ARGS`` in a process group of its own, output to ``log``; the repository importable."""
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO_ROOT), os.environ.get("PYTHONPATH")])))
     with log.open("wb") as out:
         return subprocess.Popen([sys.executable, "-m", "dask", *args], stdout=out, stderr=subprocess.STDOUT,
                                 stdin=subprocess.DEVNULL, env=env, start_new_session=True)

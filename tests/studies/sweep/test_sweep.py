@@ -16,6 +16,8 @@ from weaver_sandbox.cli import main
 from weaver_sandbox.studies import batch
 from weaver_sandbox.studies import sweep as sw
 
+from support.paths import REPO_ROOT
+
 SMALL = {"base": "flat", "set": ["duration_s=1.0", "controller.leg=impedance"],
          "grid": {"controller.leg_params.omega0_rad_s": [0.89, 1.5]}, "seeds": 2, "root_seed": 11,
          "metrics": ["cot", "distance_m", "roll_var_rad2"]}
@@ -167,7 +169,7 @@ def test_scheduler_without_dask_is_a_clear_error(tmp_path, monkeypatch):
 
 
 def test_example_sweep_files_validate():
-    root = os.path.join(os.path.dirname(__file__), "..", "sweeps")
+    root = str(REPO_ROOT / "sweeps")
     names = sorted(f for f in os.listdir(root) if f.endswith(".yaml"))
     assert names
     for name in names:
