@@ -97,7 +97,7 @@ def markdown() -> str:
     """The reference as Markdown (what ``docs/scenario-keys.md`` holds)."""
     lines = ["# Scenario keys", "",
              "Generated from the declarations by `python -m weaver_sandbox.config.keys` (do not edit; "
-             "`tests/test_scenario_keys.py` fails when this file is stale). A scenario file states only "
+             "`tests/config/test_scenario_keys.py` fails when this file is stale). A scenario file states only "
              "what differs from these defaults; the resolved scenario (every key) is written into each "
              "results folder as `scenario.yaml`.", ""]
     for heading, rows in _sections():

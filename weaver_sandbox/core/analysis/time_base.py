@@ -4,7 +4,7 @@ For each candidate X, the paper's impedance (or the given c, omega0, D) on X vir
 second is put on the contact of :mod:`.sensing`; the chosen X is the largest candidate whose margin
 (read delay, current quantum and gearbox friction included) is at least :data:`MIN_GAIN_MARGIN`.
 The controller's default, :data:`weaver_sandbox.core.impedance_model.DEFAULT_TIME_SCALE`, is this
-choice at the defaults (tests/test_analysis.py checks that it still is).
+choice at the defaults (tests/core/analysis/test_analysis.py checks that it still is).
 """
 
 from __future__ import annotations

@@ -59,7 +59,7 @@ class GaitParams:
     stride_frequency_hz: float = 1.0
     step_height_m: float = 0.04
     #: ASSUMPTION: the leg's reach is small (femur 0.1065 m, tibia 0.088 m); 0.06 m keeps every foot of
-    #: a tripod stance reachable with the tarsus vertical (tests/test_gait.py checks it with the IK).
+    #: a tripod stance reachable with the tarsus vertical (tests/core/gait/test_gait.py checks it with the IK).
     max_stride_length_m: float = 0.06
     duty_factor: float | None = None
     phase_offsets: tuple[float, ...] | None = None

@@ -49,7 +49,7 @@ def force_increments(rec: BenchRecord) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 def analytic_response(imp: ImpedanceModel, load_n: float, t_s) -> np.ndarray:
     """dz (m) of the analysis' G(s) after a load step F_z = -load_n at t = 0 (0 before): the closed-form
-    second-order step response, which tests/test_analysis.py checks against python-control's."""
+    second-order step response, which tests/core/analysis/test_analysis.py checks against python-control's."""
     t = np.asarray(t_s, dtype=float)
     y = load_n / imp.c_n_per_m * second_order_step(np.maximum(t, 0.0), imp.omega0_effective_rad_s, imp.damping_ratio)
     return np.where(t >= 0.0, y, 0.0)
