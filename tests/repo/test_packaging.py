@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from weaver_sandbox.assets import CHECKOUT_ROOT
+from support.paths import REPO_ROOT
 
 SOURCES = ("weaver_sandbox", "scenarios", "urdf", "sweeps", "setup.py", "pyproject.toml", "README.md")
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
@@ -25,7 +25,7 @@ IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
 def wheel(tmp_path_factory) -> Path:
     src = tmp_path_factory.mktemp("src")
     for name in SOURCES:
-        origin = CHECKOUT_ROOT / name
+        origin = REPO_ROOT / name
         if origin.is_dir():
             shutil.copytree(origin, src / name, ignore=IGNORE)
         else:
@@ -41,7 +41,7 @@ def wheel(tmp_path_factory) -> Path:
 def test_the_wheel_carries_the_data_files(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     for folder, suffix in (("scenarios", ".yaml"), ("urdf", ".urdf"), ("sweeps", ".yaml")):
-        expected = {f"weaver_sandbox/assets/{folder}/{p.name}" for p in (CHECKOUT_ROOT / folder).glob(f"*{suffix}")}
+        expected = {f"weaver_sandbox/assets/{folder}/{p.name}" for p in (REPO_ROOT / folder).glob(f"*{suffix}")}
         assert expected and expected <= names, sorted(expected - names)
     assert {"weaver_sandbox/hardware/weaver.yaml", "weaver_sandbox/py.typed"} <= names
 
