@@ -14,7 +14,8 @@ from click.testing import CliRunner
 
 from weaver_sandbox.cli import COMMANDS, SHORT_HELP, main
 from weaver_sandbox.cli.common import UserInputError
-from weaver_sandbox.cli.compare import leg_and_posture, run_name
+from weaver_sandbox.cli.options import leg_and_posture
+from weaver_sandbox.cli.progress import run_name
 from weaver_sandbox.cli.reproduce import echo_claims
 from weaver_sandbox.studies.experiments.incline_report import point_label
 from weaver_sandbox.studies.reproduce import readme

@@ -44,7 +44,8 @@ from weaver_sandbox.cli.analyze_inputs import (
     _check_range,
     _check_samples,
 )
-from weaver_sandbox.cli.common import UserInputError, out_folder_option
+from weaver_sandbox.cli.common import UserInputError
+from weaver_sandbox.cli.options import out_folder_option
 from weaver_sandbox.core import paper
 
 #: Relative tolerance for --mass, --stiffness and --omega0 given together (c = m omega0^2).

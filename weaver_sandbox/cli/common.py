@@ -1,11 +1,10 @@
-"""Helpers shared by CLI commands: one clear message and exit code 2 for bad input, the --out folder
-checked before anything runs, and the exit status of an interrupted command."""
+"""What every command owes its user: one clear line and exit code 2 for bad input, the --out folder
+checked before anything runs, the exit status of an interrupted command and what it kept, and a
+scenario loaded (its plug-ins built) before it runs. The options themselves: :mod:`.options`."""
 
 from __future__ import annotations
 
 import contextlib
-import functools
-import os
 import signal
 from collections.abc import Iterator
 
@@ -14,12 +13,6 @@ import click
 #: Exit status after Ctrl-C (SIGINT) and after SIGTERM: 128 + the signal number, as a shell reports it.
 EXIT_SIGINT = 128 + signal.SIGINT
 EXIT_SIGTERM = 128 + signal.SIGTERM
-
-#: ``--workers`` of the experiment commands: the CPUs (at most 4) by default; results do not depend on it.
-workers_option = click.option(
-    "--workers", type=int, default=lambda: min(4, os.cpu_count() or 1),
-    help="Parallel simulation processes (default: the CPUs, at most 4; results do not depend on it).")
-
 
 class UserInputError(click.ClickException):
     """Bad input as the command line reports it: one line (:func:`~weaver_sandbox.core.errors.one_line`,
@@ -66,11 +59,6 @@ def _not_empty(path) -> None:
         raise UserInputError("--out is empty; give a folder (or leave --out out for the default)")
 
 
-OVERWRITE_HELP = ("Replace an earlier weaver result in --out (only one the sandbox wrote, with nothing added "
-                  "or changed since).")
-overwrite_option = click.option("--overwrite", is_flag=True, help=OVERWRITE_HELP)
-
-
 def note_kept(exc: BaseException, text: str) -> None:
     """Say, in the one line an interrupted command ends with, what it kept (the innermost note wins)."""
     if not getattr(exc, "kept", None):
@@ -86,22 +74,6 @@ def kept_on_interrupt(out) -> Iterator[None]:
     except KeyboardInterrupt as exc:
         note_kept(exc, f"nothing written; --out {out} left as it was")
         raise
-
-
-def out_folder_option(*, dest: str = "out_dir", **kwargs):
-    """``--out`` (passed to the command as ``dest``) and ``--overwrite`` of a command that writes one results
-    folder; the folder is checked with :func:`checked_out_dir` before the command's body runs and the
-    body gets it as a :class:`pathlib.Path`. ``kwargs`` go to the ``--out`` option (help, default...)."""
-    def decorate(fn):
-        @functools.wraps(fn)
-        def checked(*args, **params):
-            params[dest] = checked_out_dir(params[dest], params.pop("overwrite"))
-            with kept_on_interrupt(params[dest]):
-                return fn(*args, **params)
-
-        return click.option("--out", dest, type=click.Path(), **kwargs)(overwrite_option(checked))
-
-    return decorate
 
 
 @contextlib.contextmanager
@@ -148,46 +120,3 @@ def load_scenario_or_exit(name_or_path: str, overrides=()):
     from weaver_sandbox.config.scenario import check_build, load_scenario
 
     return check_build(load_scenario(name_or_path, overrides), str(name_or_path))
-
-
-@contextlib.contextmanager
-def lazy_progress(**bar_kwargs):
-    """A tqdm bar (on stderr, hidden when not a terminal) made at the first ``update(done, total,
-    initial=0)`` call, when the total is known; yields ``update``."""
-    from tqdm import tqdm
-
-    bar = None
-
-    def update(done: int, total: int, initial: int = 0) -> None:
-        nonlocal bar
-        if bar is None:
-            bar = tqdm(total=total, initial=initial, disable=None, **bar_kwargs)
-        bar.update(done - bar.n)
-
-    try:
-        yield update
-    finally:
-        if bar is not None:
-            bar.close()
-
-
-def tick_progress(label: str):
-    """A progress bar over control ticks; yields on_tick(i, n)."""
-    return lazy_progress(desc=label, unit="tick", leave=False, mininterval=0.5)
-
-
-def _fmt(value) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return "-" if value is None else str(value)
-
-
-def print_metrics_table(rows: dict[str, dict], keys=None) -> None:
-    """A plain table: one row per run (or controller), headline metrics as columns."""
-    keys = keys or ("distance_m", "mean_velocity_mps", "mean_power_w", "cot", "roll_var_rad2", "pitch_var_rad2",
-                    "roughness_ra_m")
-    header = ["run", *keys]
-    table = [header] + [[name, *(_fmt(m.get(k)) for k in keys)] for name, m in rows.items()]
-    widths = [max(len(r[i]) for r in table) for i in range(len(header))]
-    for r in table:
-        click.echo("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))

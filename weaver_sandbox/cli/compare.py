@@ -4,30 +4,10 @@ from __future__ import annotations
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError, out_folder_option, workers_option
+from weaver_sandbox.cli.options import batch_options, check_batch_options
+from weaver_sandbox.cli.progress import run_with_progress
+from weaver_sandbox.cli.tables import echo_table
 
-#: ``--scheduler`` of the batch commands (compare, incline, reproduce, sweep).
-scheduler_option = click.option(
-    "--scheduler", metavar="ADDRESS", default=None,
-    help="Run on a Dask distributed cluster, e.g. tcp://head:8786 (needs the 'dask' extra); the cluster's "
-         "workers run, not --workers.")
-
-
-
-
-OUT_HELP = "Results folder (new, empty or an earlier result with --overwrite)."
-
-
-def batch_options(set_example: str, no_plots_help: str):
-    """The options every batch command shares: --set, --workers, --scheduler, --out/--overwrite, --no-plots."""
-    def decorate(f):
-        f = click.option("--no-plots", is_flag=True, help=no_plots_help)(f)
-        f = out_folder_option(required=True, help=OUT_HELP)(f)
-        f = scheduler_option(f)
-        f = workers_option(f)
-        return click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-                            help=f"Override a scenario key in every run, e.g. --set {set_example} (repeatable).")(f)
-    return decorate
 
 @click.command()
 @click.argument("scenarios", nargs=-1, required=True)
@@ -70,30 +50,6 @@ def compare(scenarios, runs, controllers, root_seed, duration_s, sets, workers, 
     click.echo(f"results in {out_dir}")
 
 
-def leg_and_posture(controller: str | None, inclination: bool | None) -> tuple[str | None, bool | None]:
-    """``--controller`` in the syntax of ``--controllers`` (``name`` or ``name+inclination``) with
-    ``--inclination/--no-inclination``: the leg plug-in and the inclination switch (None: the scenario's).
-    ``name+inclination`` with ``--no-inclination`` is a contradiction (exit 2)."""
-    from weaver_sandbox.studies.experiments import parse_controller_set
-
-    if controller is None:
-        return None, inclination
-    cs = parse_controller_set(controller)
-    if cs.inclination and inclination is False:
-        raise UserInputError(f"--controller {controller} switches inclination on, --no-inclination off: give one")
-    return cs.leg, True if cs.inclination else inclination
-
-
-def check_batch_options(workers: int, root_seed: int) -> None:
-    """--workers and --seed of a batch command; ExperimentInputError if out of range."""
-    from weaver_sandbox.studies.batch import ExperimentInputError
-
-    if workers < 1:
-        raise ExperimentInputError(f"--workers must be >= 1, got {workers}")
-    if root_seed < 0:
-        raise ExperimentInputError(f"--seed must be >= 0, got {root_seed}")
-
-
 def _scenario_names(scenarios) -> list[str]:
     """The scenarios' own names (for folders and tables); a bad scenario is one clear error."""
     from weaver_sandbox.config.scenario import load_scenario
@@ -104,39 +60,6 @@ def _scenario_names(scenarios) -> list[str]:
     if dup:
         raise ExperimentInputError(f"scenario {sorted(dup)[0]!r} is listed twice")
     return names
-
-
-def run_with_progress(specs, workers: int, label: str, scheduler: str | None = None):
-    """Run ``specs`` (:func:`batch.run_many` on ``workers`` processes or the Dask cluster at ``scheduler``)
-    under a tqdm bar over runs on stderr; a missing Dask extra or an unreachable scheduler is one line."""
-    from tqdm import tqdm
-
-    from weaver_sandbox.studies.batch import run_many
-
-    finished = 0
-    with tqdm(total=len(specs), desc=label, unit="run", disable=None, leave=False) as bar:
-        def done(record) -> None:
-            nonlocal finished
-            finished += 1
-            name = run_name(record)
-            if bar.disable:  # not a terminal (CI, a log file): one plain line per finished run instead
-                click.echo(f"{label}: {finished}/{len(specs)} {name}: {record.status}", err=True)
-            bar.set_postfix_str(f"{name}: {record.status}", refresh=False)
-            bar.update(1)
-
-        return run_many(specs, workers=workers, scheduler=scheduler, on_done=done)
-
-
-def run_name(record) -> str:
-    """A finished run as progress lines name it: scenario, the experiment's variable (angle or tag),
-    controller set, repetition and seed, e.g. ``incline_walk 20 deg / position run 1 (seed 7)``."""
-    tag = record.spec.tag.split(":", 1)[-1] if record.spec.tag else ""
-    try:
-        tag = f"{float(tag):g} deg"
-    except ValueError:  # not an angle: the tag is shown as it is
-        pass
-    where = record.scenario_name + (f" {tag}" if tag and tag != record.scenario_name else "")
-    return f"{where} / {record.label} run {record.spec.run_index + 1} (seed {record.seed})"
 
 
 def print_summary(summary, s_table, reference: str) -> None:
@@ -159,10 +82,3 @@ def print_summary(summary, s_table, reference: str) -> None:
     if len(srows) > 1:
         click.echo(f"\nvariance reduction (eq. 23) against {reference}:")
         echo_table(srows)
-
-
-def echo_table(rows) -> None:
-    """Rows of strings as left-aligned columns."""
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    for r in rows:
-        click.echo("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())

@@ -4,12 +4,9 @@ from __future__ import annotations
 
 import click
 
-from weaver_sandbox.cli.compare import (
-    batch_options,
-    check_batch_options,
-    echo_table,
-    run_with_progress,
-)
+from weaver_sandbox.cli.options import batch_options, check_batch_options
+from weaver_sandbox.cli.progress import run_with_progress
+from weaver_sandbox.cli.tables import echo_table
 from weaver_sandbox.studies import experiments as _ex
 
 _HELP = f"""For each controller set, the steepest slope it walks up and the steepest it stands on.

@@ -7,8 +7,9 @@ import textwrap
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError, out_folder_option, workers_option
-from weaver_sandbox.cli.compare import check_batch_options, run_with_progress, scheduler_option
+from weaver_sandbox.cli.common import UserInputError
+from weaver_sandbox.cli.options import check_batch_options, out_folder_option, scheduler_option, workers_option
+from weaver_sandbox.cli.progress import run_with_progress
 
 
 @click.command()

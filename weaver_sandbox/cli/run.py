@@ -4,16 +4,10 @@ from __future__ import annotations
 
 import click
 
-from weaver_sandbox.cli.common import (
-    UserInputError,
-    checked_out_dir,
-    kept_on_interrupt,
-    load_scenario_or_exit,
-    overwrite_option,
-    print_metrics_table,
-    tick_progress,
-)
-from weaver_sandbox.cli.compare import leg_and_posture
+from weaver_sandbox.cli.common import UserInputError, checked_out_dir, kept_on_interrupt, load_scenario_or_exit
+from weaver_sandbox.cli.options import leg_and_posture, overwrite_option
+from weaver_sandbox.cli.progress import tick_progress
+from weaver_sandbox.cli.tables import print_metrics_table
 
 
 @click.command()

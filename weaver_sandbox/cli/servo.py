@@ -8,7 +8,8 @@ from pathlib import Path
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError, out_folder_option
+from weaver_sandbox.cli.common import UserInputError
+from weaver_sandbox.cli.options import out_folder_option
 
 #: Simulated time of the constant-load experiment (s): at least 10, at most two hours.
 ENDURANCE_RANGE_S = (10.0, 7200.0)

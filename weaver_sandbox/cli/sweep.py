@@ -6,8 +6,9 @@ import contextlib
 
 import click
 
-from weaver_sandbox.cli.common import UserInputError, checked_sweep_dir, lazy_progress, note_kept
-from weaver_sandbox.cli.compare import scheduler_option
+from weaver_sandbox.cli.common import UserInputError, checked_sweep_dir, note_kept
+from weaver_sandbox.cli.options import scheduler_option
+from weaver_sandbox.cli.progress import lazy_progress
 
 
 @click.command()
