@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from weaver_sandbox.cli import COMMANDS, SHORT_HELP, main
+from weaver_sandbox.cli import COMMANDS, main
 from weaver_sandbox.cli.common import UserInputError
 from weaver_sandbox.cli.options import leg_and_posture
 from weaver_sandbox.cli.progress import run_name
@@ -177,11 +177,10 @@ def test_misspelled_scenario_gets_did_you_mean():
 
 
 def test_top_level_help_lists_every_command_uncut():
-    assert set(SHORT_HELP) == set(COMMANDS)
-    assert all(len(t) <= 60 and not t.endswith("...") for t in SHORT_HELP.values())
+    assert all(len(c.summary) <= 60 and not c.summary.endswith("...") for c in COMMANDS.values())
     out = CliRunner().invoke(main, ["--help"], terminal_width=80).output
-    for name, text in SHORT_HELP.items():
-        assert re.search(rf"^  {name} +{re.escape(text)}$", out, re.M), name
+    for name, command in COMMANDS.items():
+        assert re.search(rf"^  {name} +{re.escape(command.summary)}$", out, re.M), name
     assert "..." not in out.split("Commands:")[1]
 
 

@@ -1,53 +1,46 @@
 """The ``weaver`` command line. Each command lives in its own module and is imported lazily, so
 ``weaver --help`` stays fast and a command's heavy imports (PyBullet, python-control) load only
-when it runs. To add a command, add one line to ``COMMANDS``.
+when it runs. To add a command, add one line to ``COMMANDS``: where it lives and its one-line summary.
 """
 
 from __future__ import annotations
 
 import importlib
 import sys
+from typing import NamedTuple
 
 import click
 
 from weaver_sandbox import __version__
 
-#: command name -> "module:attribute" of a click command, relative to this package.
-#: Command modules keep heavy imports (PyBullet, python-control) inside the command function.
-COMMANDS: dict[str, str] = {
-    "run": ".run:run",
-    "analyze": ".analyze:analyze",
-    "hardware": ".hardware:hardware",
-    "urdf": ".urdf:urdf",
-    "compare": ".compare:compare",
-    "incline": ".incline:incline",
-    "reproduce": ".reproduce:reproduce",
-    "scenarios": ".listing:scenarios",
-    "controllers": ".listing:controllers",
-    "bench": ".bench:bench",
-    "sweep": ".sweep:sweep",
-    "servo-bench": ".servo:servo_bench",
-    "readme": ".readme:readme",
-    "converge": ".converge:converge",
-}
 
-#: One line per command for ``weaver --help`` (<= 60 characters, so it fits an 80-column terminal
-#: without click cutting it mid-sentence); ``weaver COMMAND --help`` has the full text.
-SHORT_HELP: dict[str, str] = {
-    "run": "Run one scenario headless: series, metrics, plots, video.",
-    "analyze": "Bode/step/pole-zero of the impedance loop; load-step bridge.",
-    "hardware": "Drive the 30 Dynamixel servos, or the built-in emulator.",
-    "urdf": "Generate or check urdf/weaver.urdf from the robot model.",
-    "compare": "Controller sets on scenarios: mean +- std, S_roll/S_pitch.",
-    "incline": "Steepest incline each controller walks up and stands on.",
-    "reproduce": "The paper's experiments beside its numbers -> report.md.",
-    "scenarios": "List the built-in scenarios.",
-    "controllers": "List the controller plug-ins and their parameters.",
-    "bench": "Real-time factor: bare physics vs the full control stack.",
-    "sweep": "Resumable parameter sweeps (local processes or Dask).",
-    "readme": "Regenerate the README's reproduction table from records.",
-    "servo-bench": "One servo on the bench: torque-speed, friction, heating.",
-    "converge": "Metrics vs physics rate, solver iterations, ERP/CFM.",
+class Command(NamedTuple):
+    """A top-level command as the group knows it without importing it."""
+
+    #: "module:attribute" of the click command, relative to this package.
+    target: str
+    #: Its line in ``weaver --help`` (<= 60 characters, so it fits an 80-column terminal without click
+    #: cutting it mid-sentence); ``weaver COMMAND --help`` shows the command's docstring instead.
+    summary: str
+
+
+#: command name -> where it lives and its one line; the one home of both (D-161). Command modules keep
+#: heavy imports (PyBullet, python-control) inside the command function.
+COMMANDS: dict[str, Command] = {
+    "run": Command(".run:run", "Run one scenario headless: series, metrics, plots, video."),
+    "analyze": Command(".analyze:analyze", "Bode/step/pole-zero of the impedance loop; load-step bridge."),
+    "hardware": Command(".hardware:hardware", "Drive the 30 Dynamixel servos, or the built-in emulator."),
+    "urdf": Command(".urdf:urdf", "Generate or check urdf/weaver.urdf from the robot model."),
+    "compare": Command(".compare:compare", "Controller sets on scenarios: mean +- std, S_roll/S_pitch."),
+    "incline": Command(".incline:incline", "Steepest incline each controller walks up and stands on."),
+    "reproduce": Command(".reproduce:reproduce", "The paper's experiments beside its numbers -> report.md."),
+    "scenarios": Command(".listing:scenarios", "List the built-in scenarios."),
+    "controllers": Command(".listing:controllers", "List the controller plug-ins and their parameters."),
+    "bench": Command(".bench:bench", "Real-time factor: bare physics vs the full control stack."),
+    "sweep": Command(".sweep:sweep", "Resumable parameter sweeps (local processes or Dask)."),
+    "servo-bench": Command(".servo:servo_bench", "One servo on the bench: torque-speed, friction, heating."),
+    "readme": Command(".readme:readme", "Regenerate the README's reproduction table from records."),
+    "converge": Command(".converge:converge", "Metrics vs physics rate, solver iterations, ERP/CFM."),
 }
 
 
@@ -58,12 +51,13 @@ class LazyGroup(click.Group):
         return sorted(COMMANDS)
 
     def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
-        target = COMMANDS.get(name)
-        if target is None:
+        entry = COMMANDS.get(name)
+        if entry is None:
             return None
-        module_name, attr = target.split(":")
-        module = importlib.import_module(module_name, __name__)
-        return getattr(module, attr)
+        module_name, attr = entry.target.split(":")
+        command = getattr(importlib.import_module(module_name, __name__), attr)
+        command.short_help = entry.summary  # wherever click lists it, the table's line
+        return command
 
     def main(self, *args, standalone_mode: bool = True, **kwargs):
         """click's ``main``; a Ctrl-C that lands between the guarded steps (parsing, loading and running
@@ -108,9 +102,8 @@ class LazyGroup(click.Group):
             return super().make_context(*args, **kwargs)
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
-        """The command list from :data:`SHORT_HELP`, without importing every command module."""
-        rows = [(name, SHORT_HELP.get(name) or self.get_command(ctx, name).get_short_help_str(60))
-                for name in self.list_commands(ctx)]
+        """The command list from :data:`COMMANDS`, without importing any command module."""
+        rows = [(name, COMMANDS[name].summary) for name in self.list_commands(ctx)]
         with formatter.section("Commands"):
             formatter.write_dl(rows)
 
