@@ -1,5 +1,5 @@
 """``weaver analyze``: every option value is analysed or refused in one line, exit 2, within seconds;
-no hang, no traceback, no screens of RuntimeWarnings (each bound's reason: weaver_sandbox/cli/analyze.py)."""
+no hang, no traceback, no screens of RuntimeWarnings (each bound's reason: weaver_sandbox/cli/analyze_model.py)."""
 
 import warnings
 

@@ -29,70 +29,15 @@ import math
 
 import click
 
-from weaver_sandbox.cli.analyze_inputs import (
-    FRICTION_SCALE_RANGE,
-    GROUND_STIFFNESS_RANGE_N_M,
-    MAX_T0_S,
-    MAX_WINDOW_S,
-    OMEGA0_RANGE,
-    P_GAIN_RANGE,
-    RATE_RANGE_HZ,
-    STRIDE_RANGE_HZ,
-    _check_bench_times,
-    _check_impedance_ranges,
-    _check_number,
-    _check_range,
-    _check_samples,
-)
+from weaver_sandbox.cli import analyze_model as model
 from weaver_sandbox.cli.common import UserInputError
-from weaver_sandbox.cli.options import out_folder_option
+from weaver_sandbox.cli.options import check_number, check_range, out_folder_option
 from weaver_sandbox.core import paper
 
-#: Relative tolerance for --mass, --stiffness and --omega0 given together (c = m omega0^2).
-CONSISTENCY_RTOL = 1e-3
-MAX_DELAY_TICKS = 20
 
 @click.group()
 def analyze() -> None:
     """Linear analyses (python-control) of the controllers' parameters."""
-
-
-def resolve_impedance(stiffness, omega0, damping, mass, time_scale):
-    """Build the ImpedanceModel from the given options, the paper's values filling the gaps."""
-    from weaver_sandbox.core import paper
-    from weaver_sandbox.core.impedance_model import ImpedanceModel
-
-    _check_number("--stiffness", stiffness, unit="N/m")
-    _check_number("--omega0", omega0, unit="1/s")
-    _check_number("--mass", mass, unit="kg")
-    _check_number("--damping", damping, allow_equal=True,
-                  why=" (D < 0 is negative damping: the impedance would pump energy into the leg)")
-    _check_number("--time-scale", time_scale)
-    _check_impedance_ranges(stiffness, omega0, damping, time_scale)
-    d = paper.IMPEDANCE_DAMPING_RATIO if damping is None else damping
-    if mass is None:
-        c = paper.IMPEDANCE_STIFFNESS_N_PER_M if stiffness is None else stiffness
-        w0 = paper.IMPEDANCE_OMEGA0_RAD_S if omega0 is None else omega0
-    elif omega0 is None:
-        c = paper.IMPEDANCE_STIFFNESS_N_PER_M if stiffness is None else stiffness
-        w0 = math.sqrt(c / mass)
-    elif stiffness is None:
-        c, w0 = mass * omega0**2, omega0
-    else:
-        c, w0 = stiffness, omega0
-        implied = math.sqrt(c / mass)
-        if abs(implied - w0) > CONSISTENCY_RTOL * w0:
-            raise UserInputError(
-                f"--mass {mass:g} kg, --stiffness {c:g} N/m and --omega0 {w0:g} 1/s contradict each other: "
-                f"sqrt(c/m) = {implied:.4g} 1/s; give only two of the three"
-            )
-    if mass is not None:  # the omega0 the mass implies must lie where --omega0 may
-        lo, hi = OMEGA0_RANGE
-        if not lo <= w0 <= hi:
-            raise UserInputError(f"--mass {mass:g} kg gives omega0 = {w0:.4g} 1/s, outside [{lo:g}, {hi:g}] 1/s "
-                                 f"(the range of --omega0; with c = {c:g} N/m the mass must be in "
-                                 f"[{c / hi**2:.4g}, {c / lo**2:.4g}] kg)")
-    return ImpedanceModel.from_natural(c, w0, d, time_scale)
 
 
 def _png_bytes(fig) -> bytes:
@@ -121,64 +66,6 @@ def write_grid(out, imp, report: dict) -> None:
     _save_fig(grid_figure(rows, summary.GRID_OMEGA0_RAD_S, summary.GRID_DAMPING, imp, rate), out / "grid.png")
 
 
-def _default_time_scale() -> float:
-    from weaver_sandbox.core.impedance_model import DEFAULT_TIME_SCALE
-
-    return DEFAULT_TIME_SCALE
-
-
-def _sensing_chain(read_delay_ticks, friction_scale, p_gain, ground_stiffness):
-    """The SensingChain of the options (validated; bad values -> UserInputError)."""
-    from weaver_sandbox.core.analysis.sensing import SensingChain
-
-    if not 0 <= read_delay_ticks <= MAX_DELAY_TICKS:
-        raise UserInputError(f"--read-delay-ticks must be between 0 and {MAX_DELAY_TICKS}, got {read_delay_ticks}")
-    _check_number("--friction-scale", friction_scale, allow_equal=True)
-    _check_number("--p-gain", p_gain)
-    _check_number("--ground-stiffness", ground_stiffness, unit="N/m")
-    _check_range("--friction-scale", friction_scale, FRICTION_SCALE_RANGE,
-                 why="0: frictionless; BAM's identified friction varies far less than 10x")
-    _check_range("--p-gain", p_gain, P_GAIN_RANGE, why="the MX servos' Position P Gain register")
-    _check_range("--ground-stiffness", ground_stiffness, GROUND_STIFFNESS_RANGE_N_M, unit="N/m",
-                 why="soft foam to steel on steel; omit it for a rigid ground")
-    return SensingChain(read_delay_ticks=read_delay_ticks, friction_scale=friction_scale, p_gain=p_gain,
-                        ground_stiffness_n_m=math.inf if ground_stiffness is None else ground_stiffness)
-
-
-def _parse_params(items) -> dict:
-    """``KEY=VALUE`` strings -> {key: YAML-parsed value}; a malformed one is a UserInputError."""
-    import yaml
-
-    out = {}
-    for item in items:
-        key, eq, value = item.partition("=")
-        if not eq or not key.strip():
-            raise UserInputError(f"--param {item!r}: write KEY=VALUE, e.g. --param c_soft_n_per_m=1044")
-        out[key.strip()] = yaml.safe_load(value)
-    return out
-
-
-def plugin_models(controller: str, items) -> list:
-    """The ImpedanceModel(s) leg plug-in ``controller`` can run with ``--param`` items: every stiffness
-    of its schedule (Params with ``reachable_stiffness_n_per_m`` and ``model(c)``) or its one ``model()``."""
-    from weaver_sandbox.core.controllers import registry
-    from weaver_sandbox.core.params import parse_params
-
-    cls = registry.load(controller)
-    if cls.kind != "leg":
-        raise UserInputError(f"controller plug-in {controller!r} is a {cls.kind} plug-in, not a leg plug-in")
-    given = _parse_params(items)
-    try:
-        p = parse_params(cls.Params, given, owner=f"controller plug-in {controller!r}")
-    except ValueError as exc:  # argued: a Params check refusing a --param value is bad input by definition
-        raise UserInputError(f"--param: {exc}") from None
-    if hasattr(p, "reachable_stiffness_n_per_m"):
-        return [p.model(float(c)) for c in p.reachable_stiffness_n_per_m()]
-    if hasattr(p, "model"):
-        return [p.model()]
-    raise UserInputError(f"--controller {controller}: its parameters describe no impedance to analyse")
-
-
 def analyse_schedule(models, rate, chain, stage):
     """Analyse every reachable impedance, refuse an unstable schedule, write schedule.csv/png into ``stage``;
     returns (the least-margin model, the text lines)."""
@@ -201,7 +88,7 @@ def analyse_schedule(models, rate, chain, stage):
 @click.option("--mass", type=float, default=None, help="Virtual mass in kg (replaces --omega0 or --stiffness).")
 @click.option("--rate", type=float, default=paper.SERVO_BUS_RATE_HZ, show_default=True,
               help="Control rate in Hz, 0.1..1000 (one RK4 step per tick).")
-@click.option("--time-scale", type=float, default=_default_time_scale, show_default="the impedance controller's",
+@click.option("--time-scale", type=float, default=model.default_time_scale, show_default="the impedance controller's",
               help="Virtual seconds integrated per real second, 0.1..100 (1: literal; OpenSHC uses 25).")
 @click.option("--stride-hz", type=float, default=1.0, show_default=True,
               help="Stride frequency of the gait in Hz, 0.01..10.")
@@ -233,16 +120,16 @@ def impedance(stiffness, omega0, damping, mass, rate, time_scale, stride_hz, gro
     if controller is not None and any(v is not None for v in (stiffness, omega0, damping, mass)):
         raise UserInputError("--controller takes the impedance from the plug-in: drop --stiffness/--omega0/"
                              "--damping/--mass (use --param)")
-    models = plugin_models(controller, params) if controller else None
-    imp = models[0] if models else resolve_impedance(stiffness, omega0, damping, mass, time_scale)
-    _check_number("--rate", rate, unit="Hz")
-    _check_number("--stride-hz", stride_hz, unit="Hz")
-    _check_range("--rate", rate, RATE_RANGE_HZ, unit="Hz", why="one RK4 step per tick; the servo bus runs 38 Hz")
-    _check_range("--stride-hz", stride_hz, STRIDE_RANGE_HZ, unit="Hz", why="a walking hexapod's stride frequency")
-    _check_samples(models or [imp], rate)
-    chain = _sensing_chain(read_delay_ticks, friction_scale, p_gain, ground_stiffness)
-    if not 0 <= delay_ticks <= MAX_DELAY_TICKS:
-        raise UserInputError(f"--delay-ticks must be between 0 and {MAX_DELAY_TICKS}, got {delay_ticks}")
+    models = model.plugin_models(controller, params) if controller else None
+    imp = models[0] if models else model.resolve_impedance(stiffness, omega0, damping, mass, time_scale)
+    check_number("--rate", rate, unit="Hz")
+    check_number("--stride-hz", stride_hz, unit="Hz")
+    check_range("--rate", rate, model.RATE_RANGE_HZ, unit="Hz", why="one RK4 step per tick; the servo bus runs 38 Hz")
+    check_range("--stride-hz", stride_hz, model.STRIDE_RANGE_HZ, unit="Hz", why="a walking hexapod's stride frequency")
+    model.check_samples(models or [imp], rate)
+    chain = model.sensing_chain(read_delay_ticks, friction_scale, p_gain, ground_stiffness)
+    if not 0 <= delay_ticks <= model.MAX_DELAY_TICKS:
+        raise UserInputError(f"--delay-ticks must be between 0 and {model.MAX_DELAY_TICKS}, got {delay_ticks}")
     with staged_directory(out) as stage:
         lines = []
         if models:
@@ -283,19 +170,19 @@ def bridge(force_n, time_scale, stiffness, omega0, damping, t0_s, window_s, tol,
     from weaver_sandbox.viz import bridge as figure
 
     force = bench.DEFAULT_FORCE_N if force_n is None else force_n
-    _check_number("--force-n", force, unit="N")
+    check_number("--force-n", force, unit="N")
     if force > bench.MAX_FORCE_N:
         raise UserInputError(f"--force-n must be <= {bench.MAX_FORCE_N:g} N (the servos would stall), got {force:g}")
-    _check_number("--stiffness", stiffness, unit="N/m")
-    _check_number("--omega0", omega0, unit="1/s")
-    _check_number("--damping", damping, allow_equal=True, why=" (D < 0 is negative damping)")
-    _check_number("--time-scale", time_scale)
-    _check_impedance_ranges(stiffness, omega0, damping, time_scale)
-    _check_number("--window", window_s, minimum=0.2, allow_equal=True, unit="s")
-    _check_number("--t0", t0_s, minimum=2 * bench.PRE_WINDOW_S, allow_equal=True, unit="s",
+    check_number("--stiffness", stiffness, unit="N/m")
+    check_number("--omega0", omega0, unit="1/s")
+    check_number("--damping", damping, allow_equal=True, why=" (D < 0 is negative damping)")
+    check_number("--time-scale", time_scale)
+    model.check_impedance_ranges(stiffness, omega0, damping, time_scale)
+    check_number("--window", window_s, minimum=0.2, allow_equal=True, unit="s")
+    check_number("--t0", t0_s, minimum=2 * bench.PRE_WINDOW_S, allow_equal=True, unit="s",
                   why=" (a reference window precedes the step)")
-    _check_range("--window", window_s, (0.2, MAX_WINDOW_S), unit="s", why="simulated time after the step")
-    _check_range("--t0", t0_s, (2 * bench.PRE_WINDOW_S, MAX_T0_S), unit="s", why="simulated time before the step")
+    check_range("--window", window_s, (0.2, model.MAX_WINDOW_S), unit="s", why="simulated time after the step")
+    check_range("--t0", t0_s, (2 * bench.PRE_WINDOW_S, model.MAX_T0_S), unit="s", why="simulated time before the step")
     tol = response.DEFAULT_TOL if tol is None else tol
     if not (math.isfinite(tol) and 0.0 < tol < 1.0):
         raise UserInputError(f"--tol must be a fraction in (0, 1), got {tol:g}")
@@ -306,7 +193,7 @@ def bridge(force_n, time_scale, stiffness, omega0, damping, t0_s, window_s, tol,
             overrides.append(f"controller.leg_params.{key}={value!r}")
     sc = load_scenario_or_exit(scenario or bench.BENCH_SCENARIO, overrides)
     params = bench.bench_params(sc)
-    _check_bench_times(params, t0_s, window_s)
+    model.check_bench_times(params, t0_s, window_s)
     rec = bench.run_bench(sc, force, t0_s, window_s)
     report = compare.compare(rec, params, tol)
     cols = response.series_columns(rec)
