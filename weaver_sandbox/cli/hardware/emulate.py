@@ -15,19 +15,13 @@ import click
 import numpy as np
 
 from weaver_sandbox.cli.common import UserInputError
-from weaver_sandbox.cli.hardware_options import (
-    _CONFIG,
-    _config,
-    _npz_path,
-    _output_file,
-    _overwrite_option,
-    _seconds,
-    _write_npz,
-)
+from weaver_sandbox.cli.hardware.connection import CONFIG_OPTION, load_config
+from weaver_sandbox.cli.hardware.files import npz_path, output_file, overwrite_option, write_npz
+from weaver_sandbox.cli.options import check_seconds
 
 
 @click.command("emulate")
-@_CONFIG
+@CONFIG_OPTION
 @click.option("--fault", "faults", multiple=True, metavar="KIND:ID[=VALUE][@AFTER_S]",
               help="Inject a fault (repeatable): missing, no_reply, crc, slow (ms), hw_error (overload, "
                    "overheating, voltage, shock, encoder), overheat (deg C), voltage (V), wrong_model; ID or all.")
@@ -46,7 +40,7 @@ from weaver_sandbox.cli.hardware_options import (
 @click.option("--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="With --physics: write the simulation's ground truth per step to this .npz at the end "
                    "(a new file in an existing folder, unless --overwrite).")
-@_overwrite_option("--record / --link")
+@overwrite_option("--record / --link")
 @click.option("--duration", "duration_s", type=float, default=None,
               help="Stop after this many seconds (default: until Ctrl-C / SIGTERM).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the start pose and faults.")
@@ -57,14 +51,14 @@ def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: st
     from weaver_sandbox.hardware.emulator.faults import parse_fault
     from weaver_sandbox.hardware.emulator.server import ServoBusEmulator
 
-    cfg = _config(config_path, None, None)
+    cfg = load_config(config_path, None, None)
     parsed = [parse_fault(f) for f in faults]
     configured = {int(i) for i in cfg.id_array().ravel()}
     for spec, fault in zip(faults, parsed, strict=True):
         if fault.servo_id is not None and fault.servo_id not in configured:
             raise UserInputError(f"--fault {spec!r}: servo ID {fault.servo_id} is not configured "
                                  f"(IDs {min(configured)}..{max(configured)} in the hardware config)")
-    _seconds("--duration", duration_s)
+    check_seconds("--duration", duration_s)
     if seed < 0:
         raise UserInputError(f"--seed must be >= 0, got {seed}")
     if not (math.isfinite(plant_rate_hz) and plant_rate_hz > 0):
@@ -73,8 +67,8 @@ def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: st
         for option, given in (("--record", record), ("--link", link_path), ("--set", overrides)):
             if given:
                 raise UserInputError(f"{option} needs --physics SCENARIO (unloaded servos have no simulation)")
-    record = _output_file("--record", None if record is None else _npz_path(record), overwrite)
-    link_path = _output_file("--link", link_path, overwrite)
+    record = output_file("--record", None if record is None else npz_path(record), overwrite)
+    link_path = output_file("--link", link_path, overwrite)
     if record is not None and link_path is not None and os.path.abspath(record) == os.path.abspath(link_path):
         raise UserInputError(f"--record and --link name the same file {record}")
     physics = None
@@ -145,5 +139,5 @@ def _finish_physics(physics, wall_s: float, record: Path | None) -> None:
     click.echo(f"simulated {plant.steps * plant.dt_s:.2f} s in {plant.steps} steps; real-time factor {rtf:.2f}")
     sim.close()
     if record is not None:
-        _write_npz(record, real_time_factor=rtf, plant_dt_s=plant.dt_s, **rec.arrays())
+        write_npz(record, real_time_factor=rtf, plant_dt_s=plant.dt_s, **rec.arrays())
         click.echo(f"wrote {record}")

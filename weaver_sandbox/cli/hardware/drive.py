@@ -1,12 +1,6 @@
-"""``weaver hardware``: ping, stand, run on the 30 Dynamixel servos, or emulate them on a pty.
-
-Every subcommand reads the hardware config (``--config``, default the packaged Weaver template)
-with ``--port`` / ``--baud`` overriding it. Bad config -> exit 2; a refused start, a safety stop,
-a lost port or an error -> exit 1 with the reason; SIGINT -> 130, SIGTERM / SIGHUP -> 128 + signum.
-Every exit of ``stand`` / ``run`` attempts torque off on every servo and prints what they confirmed.
-Ctrl-C stops a run into the configured safe state; with ``safe_state: hold`` the servos hold until
-a second Ctrl-C (or ``--hold-s``), then torque goes off; SIGTERM and SIGHUP switch torque off at once.
-"""
+"""``weaver hardware stand`` and ``run``, and the safety of every drive: ``--dry-run`` (read, never
+send), the configured safe state on a stop, ``--hold-s`` after a stop into hold, torque off on every exit
+and the exit status that says how the run ended (see :mod:`weaver_sandbox.cli.hardware`)."""
 
 from __future__ import annotations
 
@@ -19,61 +13,22 @@ from typing import TYPE_CHECKING
 import click
 
 from weaver_sandbox.cli.common import UserInputError
-from weaver_sandbox.cli.hardware_emulate import emulate
-from weaver_sandbox.cli.hardware_options import (
-    _BAUD,
-    _CONFIG,
-    _DRY,
-    _HOLD,
-    _PORT,
-    _config,
-    _imu,
-    _npz_path,
-    _output_file,
-    _overwrite_option,
-    _seconds,
-    _write_npz,
-)
+from weaver_sandbox.cli.hardware.connection import BAUD_OPTION, CONFIG_OPTION, PORT_OPTION, load_config, load_imu
+from weaver_sandbox.cli.hardware.files import npz_path, output_file, overwrite_option, write_npz
+from weaver_sandbox.cli.options import check_seconds
 
 if TYPE_CHECKING:
     from weaver_sandbox.hardware.signals import StopSignals
 
-@click.group("hardware")
-def hardware() -> None:
-    """Drive Weaver's 30 Dynamixel servos (Protocol 2.0), or emulate them for a dry run."""
+DRY_RUN_OPTION = click.option("--dry-run", is_flag=True, help="Read the servos and show the goals that would be sent; "
+                                                           "never enable torque or write a goal.")
+HOLD_OPTION = click.option("--hold-s", type=float, default=None,
+                           help="After a stop with safe_state hold: hold this long (s) before torque off "
+                                "(default: until Ctrl-C on a terminal, else 0).")
 
 
-# --- ping ---------------------------------------------------------------------------------------
-
-
-@hardware.command("ping")
-@_PORT
-@_BAUD
-@_CONFIG
-def ping(port: str | None, baud: int | None, config_path: Path | None) -> None:
-    """Ping every configured servo: ID, joint, model, position, voltage, temperature, errors. Exit 1 on a problem."""
-    from weaver_sandbox.hardware.report import probe_table
-    from weaver_sandbox.hardware.safety import StartRefused
-    from weaver_sandbox.hardware.tools import probe_bus
-
-    cfg = _config(config_path, port, baud)
-    try:
-        probes = probe_bus(cfg)
-    except StartRefused as exc:
-        raise click.ClickException(str(exc)) from None
-    for line in probe_table(probes):
-        click.echo(line)
-    bad = [p for p in probes if p.problem]
-    click.echo(f"{len(probes) - len(bad)} of {len(probes)} servos ok on {cfg.port}")
-    if bad:
-        raise SystemExit(1)
-
-
-# --- stand and run ------------------------------------------------------------------------------
-
-
-def _drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | None, record: Path | None,
-           sim_clock: Path | None = None, imu=None) -> None:
+def drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | None, record: Path | None,
+          sim_clock: Path | None = None, imu=None) -> None:
     """Open, run the loop, stop into the safe state, hold if asked, torque off; report what the servos
     confirmed. Exit 0 finished, 1 on a stop or error, 128 + signum after a signal (130: Ctrl-C)."""
     from weaver_sandbox.hardware.robot import DynamixelRobot
@@ -117,7 +72,7 @@ def _run_and_stop(robot, controller, duration_s: float, flag: StopSignals, recor
         robot.safe_stop(reason, allow_hold=flag.signum in (None, signal.SIGINT))
     click.echo(robot.tick_stats().summary())
     if record is not None:
-        _write_npz(record, **result.arrays())
+        write_npz(record, **result.arrays())
         click.echo(f"wrote {record}")
     return result
 
@@ -149,38 +104,38 @@ def _exit_report(robot, flag: StopSignals, dry_run: bool, aborted: bool, error: 
         raise SystemExit(1)
 
 
-@hardware.command("stand")
-@_PORT
-@_BAUD
-@_CONFIG
+@click.command("stand")
+@PORT_OPTION
+@BAUD_OPTION
+@CONFIG_OPTION
 @click.option("--ramp-s", type=float, default=4.0, show_default=True, help="Time to reach the stance (s).")
 @click.option("--duration", "duration_s", type=float, default=None,
               help="Stop after this many seconds (default: hold until Ctrl-C).")
-@_DRY
-@_HOLD
+@DRY_RUN_OPTION
+@HOLD_OPTION
 def stand(port, baud, config_path, ramp_s: float, duration_s: float | None, dry_run: bool,
           hold_s: float | None) -> None:
     """Move slowly from the present pose to the nominal stance and hold it."""
     from weaver_sandbox.core.kinematics import nominal_stance_q
     from weaver_sandbox.hardware.loop import StanceRamp
 
-    cfg = _config(config_path, port, baud)
-    _seconds("--ramp-s", ramp_s)
-    _seconds("--duration", duration_s)
-    _seconds("--hold-s", hold_s, zero_ok=True)
-    imu = _imu(cfg, config_path)
-    _drive(cfg, StanceRamp(nominal_stance_q(), ramp_s), float("inf") if duration_s is None else duration_s,
+    cfg = load_config(config_path, port, baud)
+    check_seconds("--ramp-s", ramp_s)
+    check_seconds("--duration", duration_s)
+    check_seconds("--hold-s", hold_s, zero_ok=True)
+    imu = load_imu(cfg, config_path)
+    drive(cfg, StanceRamp(nominal_stance_q(), ramp_s), float("inf") if duration_s is None else duration_s,
            dry_run, hold_s, None, imu=imu)
 
 
-@hardware.command("run")
+@click.command("run")
 @click.option("--controller", "controller_name", required=True,
               help="Leg controller plug-in: impedance, position, or 'module:Class' / 'file.py:Class'.")
 @click.option("--inclination/--no-inclination", default=True, show_default=True,
               help="Inclination posture control (eqs. 15-19) on top of the leg controller.")
-@_PORT
-@_BAUD
-@_CONFIG
+@PORT_OPTION
+@BAUD_OPTION
+@CONFIG_OPTION
 @click.option("--duration", "duration_s", type=float, default=10.0, show_default=True,
               help="Walking time (s), after the stance ramp.")
 @click.option("--forward-mps", type=float, default=0.0, show_default=True,
@@ -189,9 +144,9 @@ def stand(port, baud, config_path, ramp_s: float, duration_s: float | None, dry_
 @click.option("--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write the per-tick record (t, q, requested and sent goals, current) to this .npz "
                    "(a new file in an existing folder, unless --overwrite).")
-@_overwrite_option("--record")
-@_DRY
-@_HOLD
+@overwrite_option("--record")
+@DRY_RUN_OPTION
+@HOLD_OPTION
 @click.option("--sim-clock", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
               help="Run on the simulated time of a physics-backed bus (its --link file): slow motion if the "
                    "simulation is slower than real time.")
@@ -202,17 +157,17 @@ def run(controller_name: str, inclination: bool, port, baud, config_path, durati
     from weaver_sandbox.core.kinematics import nominal_stance_q
     from weaver_sandbox.hardware.loop import StanceRamp, StanceThen
 
-    cfg = _config(config_path, port, baud)
-    _seconds("--ramp-s", ramp_s)
-    _seconds("--duration", duration_s)
-    _seconds("--hold-s", hold_s, zero_ok=True)
+    cfg = load_config(config_path, port, baud)
+    check_seconds("--ramp-s", ramp_s)
+    check_seconds("--duration", duration_s)
+    check_seconds("--hold-s", hold_s, zero_ok=True)
     if not math.isfinite(forward_mps):
         raise UserInputError(f"--forward-mps must be a finite speed in m/s, got {forward_mps:g}")
-    record = _output_file("--record", None if record is None else _npz_path(record), overwrite)
+    record = output_file("--record", None if record is None else npz_path(record), overwrite)
     stack, start_walking = _build_controller(controller_name, inclination, cfg.dt_s, forward_mps, duration_s)
     controller = StanceThen(StanceRamp(nominal_stance_q(), ramp_s), stack, on_handover=start_walking)
-    imu = _imu(cfg, config_path)
-    _drive(cfg, controller, ramp_s + duration_s, dry_run, hold_s, record, sim_clock, imu=imu)
+    imu = load_imu(cfg, config_path)
+    drive(cfg, controller, ramp_s + duration_s, dry_run, hold_s, record, sim_clock, imu=imu)
 
 
 def _build_controller(name: str, inclination: bool, dt_s: float, forward_mps: float, walk_s: float):
@@ -226,46 +181,3 @@ def _build_controller(name: str, inclination: bool, dt_s: float, forward_mps: fl
         stack.set_command(ramped_command((forward_mps, 0.0, 0.0), min(1.0, walk_s / 2), walk_s, t0_s=obs.t_s))
 
     return stack, start_walking
-
-
-# --- torque-off, reboot (emulate: cli/hardware_emulate.py) ------------------------------------------
-
-
-@hardware.command("torque-off")
-@_PORT
-@_BAUD
-@_CONFIG
-def torque_off(port, baud, config_path) -> None:
-    """Switch torque off on every configured servo (verified); exit 1 if one did not confirm."""
-    from weaver_sandbox.hardware.safety import StartRefused
-    from weaver_sandbox.hardware.tools import torque_off_servos
-
-    cfg = _config(config_path, port, baud)
-    try:
-        failed = torque_off_servos(cfg)
-    except StartRefused as exc:
-        raise click.ClickException(str(exc)) from None
-    if failed:
-        raise click.ClickException(f"no confirmation from ids {failed}")
-    click.echo("torque off on all servos")
-
-
-@hardware.command("reboot")
-@_PORT
-@_BAUD
-@_CONFIG
-@click.option("--id", "ids", type=int, multiple=True, help="Servo ID to reboot (repeatable; default all).")
-def reboot(port, baud, config_path, ids: tuple[int, ...]) -> None:
-    """REBOOT servos to clear their Hardware Error Status (torque is off afterwards)."""
-    from weaver_sandbox.hardware.safety import StartRefused
-    from weaver_sandbox.hardware.tools import reboot_servos
-
-    cfg = _config(config_path, port, baud)
-    try:
-        done = reboot_servos(cfg, list(ids) or None)
-    except StartRefused as exc:
-        raise click.ClickException(str(exc)) from None
-    click.echo(f"rebooted {len(done)} servo(s): {done}")
-
-
-hardware.add_command(emulate)
