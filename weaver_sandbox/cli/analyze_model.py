@@ -176,6 +176,7 @@ def plugin_models(controller: str, items) -> list:
     """The ImpedanceModel(s) leg plug-in ``controller`` can run with ``--param`` items: every stiffness
     of its schedule (Params with ``reachable_stiffness_n_per_m`` and ``model(c)``) or its one ``model()``."""
     from weaver_sandbox.core.controllers import registry
+    from weaver_sandbox.core.errors import InputError
     from weaver_sandbox.core.params import parse_params
 
     cls = registry.load(controller)
@@ -184,7 +185,7 @@ def plugin_models(controller: str, items) -> list:
     given = parse_param_items(items)
     try:
         p = parse_params(cls.Params, given, owner=f"controller plug-in {controller!r}")
-    except ValueError as exc:  # argued: a Params check refusing a --param value is bad input by definition
+    except InputError as exc:  # a Params check refusing a --param value (D-163): named as the option's
         raise UserInputError(f"--param: {exc}") from None
     if hasattr(p, "reachable_stiffness_n_per_m"):
         return [p.model(float(c)) for c in p.reachable_stiffness_n_per_m()]

@@ -96,7 +96,7 @@ def interrupt_exit_status():
 
     try:
         old = signal.signal(signal.SIGTERM, on_sigterm)
-    except ValueError:  # not the main thread: leave signals alone
+    except ValueError:  # signal.signal outside the main thread: leave signals alone (D-164)
         old = None
     try:
         yield

@@ -38,6 +38,7 @@ def controllers(kind: str | None) -> None:
     defaults (set them in a scenario's controller.leg_params / inclination_params)."""
     from weaver_sandbox.config.keys import param_lines
     from weaver_sandbox.core.controllers import registry
+    from weaver_sandbox.core.errors import InputError
     from weaver_sandbox.core.params import param_specs
 
     names = registry.available()
@@ -47,7 +48,7 @@ def controllers(kind: str | None) -> None:
         try:
             cls = registry.load(name)
             params = param_specs(cls.Params)
-        except ValueError as exc:  # a broken entry point of some installed package: say so, go on
+        except InputError as exc:  # a broken entry point of some installed package: say so, go on
             click.echo(f"{name}  (cannot be loaded: {exc})")
             continue
         if kind is not None and cls.kind != kind:

@@ -28,6 +28,8 @@ from typing import Annotated, Any, Literal, NamedTuple
 import annotated_types as at
 from pydantic import BaseModel, BeforeValidator, ConfigDict, TypeAdapter, ValidationError
 
+from weaver_sandbox.core.errors import InputError
+
 #: The strict settings of every model and every parameter (declared once).
 STRICT = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
 
@@ -197,8 +199,10 @@ def parse_params(params_cls: type, given: Mapping[str, Any] | Any | None, owner:
     """Validate ``given`` (a mapping, an instance of ``params_cls`` or None) into ``params_cls``.
 
     Each key is checked against its declaration (strict type, bounds, choices); then the dataclass is
-    built, so its ``__post_init__`` checks what involves several fields. Any failure raises one
-    ValueError ``"<owner>: <problem>"`` naming the key."""
+    built, so its ``__post_init__`` checks what involves several fields. Any failure of a value raises
+    one :class:`~weaver_sandbox.core.errors.InputError` ``"<owner>: <problem>"`` naming the key (bad
+    input by definition: a Params check refusing a value; D-163); a ``params_cls`` that is no dataclass
+    is the caller's bug (TypeError)."""
     if not dataclasses.is_dataclass(params_cls):
         raise TypeError(f"{owner}: Params must be a dataclass, got {params_cls!r}")
     if given is None:
@@ -206,19 +210,19 @@ def parse_params(params_cls: type, given: Mapping[str, Any] | Any | None, owner:
     if isinstance(given, params_cls):
         return given
     if not isinstance(given, Mapping):
-        raise ValueError(f"{owner}: parameters must be a mapping of name -> value, got {type(given).__name__}")
+        raise InputError(f"{owner}: parameters must be a mapping of name -> value, got {type(given).__name__}")
     adapters = _adapters(params_cls)
     kwargs = {}
     for key, value in given.items():
         if key not in adapters:
             allowed = ", ".join(sorted(adapters)) or "none"
-            raise ValueError(f"{owner}: unknown parameter {key!r} (allowed: {allowed})")
+            raise InputError(f"{owner}: unknown parameter {key!r} (allowed: {allowed})")
         adapter, annotation = adapters[key]
         try:
             kwargs[key] = adapter.validate_python(tuple(value) if isinstance(value, list) else value)
         except ValidationError as exc:
-            raise ValueError(f"{owner}: {_problem(key, value, annotation, exc)}") from None
+            raise InputError(f"{owner}: {_problem(key, value, annotation, exc)}") from None
     try:
         return params_cls(**kwargs)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{owner}: {exc}") from None
+        raise InputError(f"{owner}: {exc}") from None

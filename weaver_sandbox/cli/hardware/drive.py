@@ -54,7 +54,7 @@ def drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | Non
                 _maybe_hold(robot, flag, hold_s)
         except KeyboardInterrupt:
             aborted = True
-        except Exception as exc:  # noqa: BLE001 -- any error: torque went off in `with robot`; say why
+        except Exception as exc:  # noqa: BLE001 -- kept until torque off is reported, then exit 1 (D-164)
             error = f"{type(exc).__name__}: {exc}"
     _exit_report(robot, flag, dry_run, aborted, error, None if aborted or error else result.stop_reason)
 
