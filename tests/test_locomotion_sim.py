@@ -15,8 +15,8 @@ import pytest
 from weaver_sandbox.config.scenario import load_scenario
 from weaver_sandbox.core.kinematics import body_from_coxa, rotation_rpy, tarsus_direction
 from weaver_sandbox.core.robot import N_JOINTS, N_LEGS
-from weaver_sandbox.studies import runner
 from weaver_sandbox.studies.runner import run_scenario
+from weaver_sandbox.studies.session import Simulation
 
 RATE = 38.0
 
@@ -172,14 +172,8 @@ def test_impedance_and_inclination_keep_the_tarsi_vertical_on_a_20_deg_diagonal_
 
 
 def _run_with_controller(sc, block=None):
-    """run_scenario with the controller kept (its reflex flags per tick) and an optional fixed box
-    {"half": (3,), "centre": (3,)} placed at the first tick."""
-    kept = {}
-
-    def build(scenario, dt_s, rng, params=runner.WEAVER):
-        kept["ctrl"] = runner_build(scenario, dt_s, rng, params)
-        return kept["ctrl"]
-
+    """The scenario's run (a session stepped to its end) with the controller kept (its reflex flags per
+    tick) and an optional fixed box {"half": (3,), "centre": (3,)} placed at the first tick."""
     reflex = []
 
     def hook(robot, i):
@@ -188,14 +182,14 @@ def _run_with_controller(sc, block=None):
             shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=block["half"])
             c.changeDynamics(c.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
                                                basePosition=block["centre"]), -1, lateralFriction=1.0)
-        reflex.append(kept["ctrl"].leg.reflex.copy())
+        reflex.append(sim.controller.leg.reflex.copy())
 
-    runner_build = runner.build_scenario_controller
-    runner.build_scenario_controller = build
-    try:
-        res = run_scenario(sc, frame_hook=hook)
-    finally:
-        runner.build_scenario_controller = runner_build
+    with Simulation(sc, frame_hook=hook) as sim:
+        sim.reset()
+        while not sim.done:
+            sim.step()
+    res = sim.result()
+    kept = {"ctrl": sim.controller}
     return res, kept["ctrl"].leg, np.array(reflex)
 
 

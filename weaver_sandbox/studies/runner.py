@@ -17,18 +17,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from weaver_sandbox.config.scenario import Scenario
-from weaver_sandbox.core.controllers.protocol import telemetry_columns
 from weaver_sandbox.core.kinematics import feet_in_body
 from weaver_sandbox.core.operators import CourseLine, OperatedCommand, PlanarPose, make_operator
 from weaver_sandbox.core.robot import N_JOINTS, N_LEGS, WEAVER, WeaverParams
-from weaver_sandbox.core.termination import COMPLETED, DIVERGED, Status, TerminationMonitor, TerminationRules
+from weaver_sandbox.core.termination import Status, TerminationRules
 
 #: Order of the random streams spawned from the scenario seed (append only: keeps old seeds valid).
 STREAMS = ("terrain", "servo", "imu", "controller", "start", "servo_spread")
@@ -246,32 +244,21 @@ class _Bounds:
 
 def run_scenario(scenario: Scenario, *, gui: bool = False, params: WeaverParams = WEAVER,
                  on_tick: Callable[[int, int], None] | None = None, frame_hook=None) -> RunResult:
-    """Simulate ``scenario`` to its end and return the recorded run with its metrics.
+    """Simulate ``scenario`` to its end and return the recorded run with its metrics: the steppable
+    session (:class:`weaver_sandbox.studies.session.Simulation`, the one control loop) stepped until done.
 
     ``on_tick(i, n)`` is called after every control tick (progress bars); ``frame_hook(sim, i)``
     lets a video recorder grab frames. A run never hangs (bounded by ``duration_s``) and never
     raises on a bad physical state: that ends it with status ``diverged``. A body beside the
     terrain's surface ends it with ``left_terrain``.
     """
-    wall0 = time.perf_counter()
-    rngs = random_streams(scenario.seed)
-    robot = build_simulation(scenario, rngs, gui=gui, params=params)
-    heading = course_heading_rad(scenario)
-    try:
-        controller = build_scenario_controller(scenario, robot.dt_s, rngs["controller"], params)
-        n_ticks = max(1, int(math.ceil(scenario.duration_s / robot.dt_s - 1e-9)))
-        rec = SeriesRecorder(n_ticks, telemetry=telemetry_columns(controller))
-        moving = abs(scenario.command.forward_mps) + abs(scenario.command.lateral_mps) > 1e-6
-        start_xy = (scenario.start.x_m, scenario.start.y_m)
-        monitor = TerminationMonitor(termination_rules(scenario), robot.dt_s, start_xy, heading, moving)
-        status, message = _loop(robot, controller, scenario, rec, monitor, n_ticks, params, on_tick, frame_hook)
-        segments = dict(getattr(robot.terrain, "segments_x_m", {}) or {})
-    finally:
-        robot.close()
-    series = rec.arrays()
-    metrics = _metrics(series, status, params, heading)
-    return RunResult(scenario, Status(status), series, metrics, segments, time.perf_counter() - wall0, message,
-                     peak_rss_mib())
+    from weaver_sandbox.studies.session import Simulation
+
+    with Simulation(scenario, params=params, gui=gui, on_tick=on_tick, frame_hook=frame_hook) as sim:
+        sim.reset()
+        while not sim.done:
+            sim.step()
+    return sim.result()
 
 
 def peak_rss_mib() -> float:
@@ -282,50 +269,3 @@ def peak_rss_mib() -> float:
         return 0.0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak / 2**20 if sys.platform == "darwin" else peak / 2**10  # bytes on macOS, KiB on Linux
-
-
-def _loop(robot, controller, scenario, rec, monitor, n_ticks, params, on_tick, frame_hook) -> tuple[str, str]:
-    """The control loop; returns (status, message)."""
-    truth = robot.ground_truth()
-    command = operated_command(scenario, truth)
-    controller.set_command(command)
-    bounds = _Bounds(robot.terrain)
-    obs = robot.read()
-    controller.reset(obs)
-    for i in range(n_ticks):
-        # Numerical divergence only: a non-finite joint goal (below) or body state (the monitor), or numpy's
-        # own numerical failures -- a singular matrix in a solve (LinAlgError), an overflow where np.errstate
-        # raises (FloatingPointError). Any other exception (a ValueError or KeyError from a plug-in) is a
-        # bug and leaves the run as one: a traceback, not status diverged.
-        try:
-            command.observe(planar_pose(truth))
-            q_goal = controller.step(obs)
-            if not np.all(np.isfinite(q_goal)):
-                return DIVERGED, f"the controller's joint goal is not finite at tick {i}"
-            robot.write_goal_positions(q_goal)
-            robot.step()
-            obs = robot.read()
-            truth = robot.ground_truth()
-        except (FloatingPointError, np.linalg.LinAlgError) as exc:
-            return DIVERGED, f"{type(exc).__name__}: {exc}"
-        on, beside = bounds.flags(truth.body_pos_m)
-        rec.record(obs, truth, q_goal, params, operator_cmd=command.last, on_terrain=on)
-        rec.record_telemetry(controller.telemetry() if hasattr(controller, "telemetry") else {})
-        if frame_hook is not None:
-            frame_hook(robot, i)
-        if on_tick is not None:
-            on_tick(i + 1, n_ticks)
-        ended = monitor.update(truth.body_pos_m, truth.body_rpy_rad, truth.body_vel_mps, truth.body_contact, beside)
-        if ended is not None:
-            return ended, ""
-    return COMPLETED, ""
-
-
-def _metrics(series, status, params, heading_rad) -> dict:
-    """Status plus :func:`metrics.summarize` (needs at least two ticks)."""
-    from weaver_sandbox.core.metrics import summarize
-
-    metrics = {"status": str(status)}  # plain JSON-ready data: the status's value
-    if len(series["t_s"]) >= 2:
-        metrics.update(summarize(series, params, heading_rad=heading_rad))
-    return metrics
