@@ -1,6 +1,6 @@
 """The parts pass of ``weaver bench``: the runner's loop with a CPU timer around each public call of a tick.
 
-:func:`parts_pass` runs :func:`weaver_sandbox.studies.runner.run_scenario`'s loop by hand, a bare world
+:func:`parts_pass` steps :func:`weaver_sandbox.studies.runner.run_scenario`'s loop (the session) by hand, a bare world
 (:class:`BareWorld`: servo model + TORQUE_CONTROL + stepSimulation + the feet's friction update, replaying
 the full run's goals) stepped after each tick; :func:`parts_ms` reduces several passes to ms per tick of
 each of :data:`PARTS` (per tick the fastest pass, then the mean over ticks).
@@ -9,7 +9,6 @@ each of :data:`PARTS` (per tick the fastest pass, then the mean over ticks).
 from __future__ import annotations
 
 import functools
-import math
 import time
 from collections import defaultdict
 
@@ -18,14 +17,7 @@ import pybullet
 
 from weaver_sandbox.config.scenario import Scenario
 from weaver_sandbox.core.robot import WeaverParams
-from weaver_sandbox.core.termination import TerminationMonitor
-from weaver_sandbox.studies.runner import (
-    SeriesRecorder,
-    build_scenario_controller,
-    build_simulation,
-    random_streams,
-    termination_rules,
-)
+from weaver_sandbox.studies.runner import build_simulation, random_streams
 
 #: Cost clock: CPU time of this thread (PyBullet DIRECT steps in the calling thread), so time the
 #: process spends preempted by other processes on a shared machine is not counted.
@@ -50,8 +42,8 @@ PART_HELP = {
     "ground_truth": "robot.ground_truth",
     "record": "SeriesRecorder.record (incl. FK of the feet)",
     "termination": "TerminationMonitor.update",
-    "metrics": "metrics.summarize at the end, per tick",
-    "other": "loop rest (progress callback, ...)",
+    "metrics": "the run's result at the end (series read back, metrics.summarize), per tick",
+    "other": "loop rest (operator, terrain bounds, telemetry columns, progress callback, ...)",
 }
 
 
@@ -131,22 +123,15 @@ def _wrap_parts(timers: _Timers, robot, controller) -> None:
             timers.wrap(obj, attr, name)
 
 
-def _timed_ticks(timers: _Timers, robot, controller, rec, monitor, bare: BareWorld, n_ticks: int,
-                 params: WeaverParams) -> None:
-    """The runner's loop for ``n_ticks`` ticks, a bare tick after each; one :meth:`_Timers.lap` per tick."""
+def _timed_ticks(timers: _Timers, sim, bare: BareWorld) -> None:
+    """The session stepped to its end (see :func:`weaver_sandbox.studies.runner.run_scenario`), a bare tick
+    after each; one :meth:`_Timers.lap` per tick."""
     clock = cpu_clock
-    obs = robot.read()
-    controller.reset(obs)
-    for i in range(n_ticks):
+    while not sim.done:
+        i = sim.tick
         timers.total_s.clear()
         t0 = clock()
-        q_goal = controller.step(obs)
-        robot.write_goal_positions(q_goal)
-        robot.step()
-        obs = robot.read()
-        truth = robot.ground_truth()
-        rec.record(obs, truth, q_goal, params)
-        monitor.update(truth.body_pos_m, truth.body_rpy_rad, truth.body_vel_mps, truth.body_contact)
+        sim.step()
         t1 = clock()
         bare.tick(i)
         timers.total_s["bare"] = clock() - t1
@@ -155,34 +140,25 @@ def _timed_ticks(timers: _Timers, robot, controller, rec, monitor, bare: BareWor
 
 
 def parts_pass(scenario: Scenario, goals: np.ndarray, params: WeaverParams) -> dict:
-    """The runner's loop (see :func:`weaver_sandbox.studies.runner.run_scenario`) with timers around each call;
-    a bare world replaying ``goals`` is stepped after each tick (timed as "bare", paired with "sim_step")."""
-    from weaver_sandbox.core.metrics import summarize
+    """The runner's loop (the session, :class:`weaver_sandbox.studies.session.Simulation`, stepped to its end)
+    with timers around each call; a bare world replaying ``goals`` (the same scenario's run) is stepped after
+    each tick (timed as "bare", paired with "sim_step")."""
+    from weaver_sandbox.studies.session import Simulation
 
     timers = _Timers()
     clock = cpu_clock
-    rngs = random_streams(scenario.seed)
-    n_ticks = len(goals)
     bare = BareWorld(scenario, goals, params)
-    robot = build_simulation(scenario, rngs, params=params)
     try:
-        controller = build_scenario_controller(scenario, robot.dt_s, rngs["controller"], params)
-        _wrap_parts(timers, robot, controller)
-        rec = SeriesRecorder(n_ticks)
-        timers.wrap(rec, "record", "record")
-        truth = robot.ground_truth()
-        cmd = scenario.command
-        moving = abs(cmd.forward_mps) + abs(cmd.lateral_mps) > 1e-6
-        heading = truth.body_rpy_rad[2] + math.atan2(cmd.lateral_mps, cmd.forward_mps) if moving else 0.0
-        monitor = TerminationMonitor(termination_rules(scenario), robot.dt_s, truth.body_pos_m[:2], heading, moving)
-        timers.wrap(monitor, "update", "termination")
-        _timed_ticks(timers, robot, controller, rec, monitor, bare, n_ticks, params)
+        with Simulation(scenario, params=params) as sim:
+            sim.reset()
+            _wrap_parts(timers, sim.robot, sim.controller)
+            timers.wrap(sim.recorder, "record", "record")
+            timers.wrap(sim.monitor, "update", "termination")
+            _timed_ticks(timers, sim, bare)
     finally:
-        robot.close()
         bare.close()
-    series = rec.arrays()
     t0 = clock()
-    summarize(series, params, heading_rad=heading)
+    sim.result()
     metrics_s = clock() - t0
     # tick 0 is dropped like in the full pass (first calls warm caches)
     return {"ticks": {k: np.array(v[1:]) for k, v in timers.ticks.items()}, "metrics_s": metrics_s}

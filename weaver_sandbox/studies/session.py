@@ -317,6 +317,16 @@ class Simulation:
         """The simulated robot (:class:`weaver_sandbox.sim.world.SimRobot`)."""
         return self._started().robot
 
+    @property
+    def recorder(self) -> SeriesRecorder:
+        """The run's series recorder (one row per recorded tick)."""
+        return self._started().rec
+
+    @property
+    def monitor(self) -> TerminationMonitor:
+        """The run's termination monitor (judges every recorded tick)."""
+        return self._started().monitor
+
 
 def _joint_goals(q_goal_rad) -> np.ndarray:
     """A caller's joint goals as a finite (6, 5) float array (rad); InputError otherwise."""

@@ -21,8 +21,7 @@ from weaver_sandbox.core.impedance_model import ImpedanceModel
 from weaver_sandbox.core.kinematics import feet_in_body
 from weaver_sandbox.core.params import parse_params
 from weaver_sandbox.core.robot import GRAVITY_M_S2, N_LEGS, WEAVER, WeaverParams
-from weaver_sandbox.core.termination import COMPLETED, TerminationMonitor
-from weaver_sandbox.studies.runner import build_scenario_controller, build_simulation, random_streams, termination_rules
+from weaver_sandbox.core.termination import COMPLETED
 
 #: The bench's scenario file in ``scenarios/``.
 BENCH_SCENARIO = "impedance_bench"
@@ -150,52 +149,46 @@ def _servo_joints(sb) -> dict:
     return {k: np.array(v, dtype=float).reshape(N_LEGS, -1) for k, v in joints.items()}
 
 
-def _step_loop(robot, scenario: Scenario, controller, n: int, t0: float, payload: float, params: WeaverParams):
-    """Run n ticks, adding the payload at the first tick >= t0: (rows, load time, pre-step q, gearbox, status)."""
+def _step_loop(sim, t0: float, payload: float, params: WeaverParams):
+    """Step the session to its end, adding the payload at the first tick >= t0: (rows, load time, pre-step q,
+    gearbox, status). A row is a tick's observation and ground truth before it with the goals computed from them."""
+    robot = sim.robot
     client, body = robot.client, robot.robot_id
     base_mass = client.getDynamicsInfo(body, -1)[0]
     rows = {k: [] for k in _ROWS}
-    truth = robot.ground_truth()
-    monitor = TerminationMonitor(termination_rules(scenario), robot.dt_s, truth.body_pos_m[:2], 0.0, False)
-    obs = robot.read()
-    controller.reset(obs)
-    load_time, q_pre, gearbox, status = math.nan, None, None, COMPLETED
-    for _ in range(n):
-        truth = robot.ground_truth()
-        q_goal = controller.step(obs)
-        _append_row(rows, obs, q_goal, controller.telemetry(), truth, params)
-        if math.isnan(load_time) and obs.t_s >= t0 - 1e-9:
+    load_time, q_pre, gearbox = math.nan, None, None
+    while not sim.done:
+        obs, truth = sim.observation, sim.truth
+        if math.isnan(load_time) and obs.t_s >= t0 - 1e-9:  # the physics only: the controller is not told
             client.changeDynamics(body, -1, mass=base_mass + payload)
             load_time, q_pre, gearbox = float(obs.t_s), obs.q_rad.copy(), GearboxState.of(robot.servos)
-        robot.write_goal_positions(q_goal)
-        robot.step()
-        obs = robot.read()
-        ended = monitor.update(truth.body_pos_m, truth.body_rpy_rad, truth.body_vel_mps, truth.body_contact)
-        if ended is not None:
-            status = ended
-            break
-    return rows, load_time, q_pre, gearbox, status
+        step = sim.step()
+        if sim.tick > len(rows["t"]):  # the tick was recorded (not a divergence before it)
+            _append_row(rows, obs, step.q_goal_rad, sim.controller.telemetry(), truth, params)
+    return rows, load_time, q_pre, gearbox, sim.status
 
 
 def run_bench(scenario: Scenario, force_n: float = DEFAULT_FORCE_N, t0_s: float | None = None,
               window_s: float | None = None, params: WeaverParams = WEAVER) -> BenchRecord:
-    """Simulate the bench: stand, add ``force_n / g`` of payload at the first tick >= t0, record."""
+    """Simulate the bench: stand, add ``force_n / g`` of payload at the first tick >= t0, record. The
+    scenario's session (:class:`~weaver_sandbox.studies.session.Simulation`) runs ``ceil((t0 + window) / dt) + 1``
+    ticks (its ``duration_s`` is replaced by that)."""
+    from weaver_sandbox.studies.session import Simulation
+
     if not (math.isfinite(force_n) and 0.0 < force_n <= MAX_FORCE_N):
         raise InputError(f"force_n must be in (0, {MAX_FORCE_N:g}] N, got {force_n}")
     t0, window = _bench_times(bench_params(scenario), t0_s, window_s)
-    rngs = random_streams(scenario.seed)
-    robot = build_simulation(scenario, rngs, params=params)
-    try:
+    dt = scenario.sim.control_dt_s
+    n = int(math.ceil((t0 + window) / dt - 1e-9)) + 1
+    with Simulation(scenario.model_copy(update={"duration_s": n * dt}), params=params) as sim:
+        sim.reset()
+        robot = sim.robot
         client, body = robot.client, robot.robot_id
-        controller = build_scenario_controller(scenario, robot.dt_s, rngs["controller"], params)
         links = sum(client.getDynamicsInfo(body, j)[0] for j in range(client.getNumJoints(body)))
         total_mass = client.getDynamicsInfo(body, -1)[0] + links
         payload = force_n / GRAVITY_M_S2
-        n = int(math.ceil((t0 + window) / robot.dt_s - 1e-9)) + 1
-        rows, load_time, q_pre, gearbox, status = _step_loop(robot, scenario, controller, n, t0, payload, params)
+        rows, load_time, q_pre, gearbox, status = _step_loop(sim, t0, payload, params)
         joints, substeps = _servo_joints(robot.servos), robot.substeps
-    finally:
-        robot.close()
     a = {k: np.asarray(v, dtype=bool if k in ("stance", "contact") else float) for k, v in rows.items()}
     return BenchRecord(
         t_s=a["t"], dt_s=robot.dt_s, load_time_s=load_time, force_n=float(force_n), payload_kg=payload,
