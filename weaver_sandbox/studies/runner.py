@@ -25,7 +25,7 @@ import numpy as np
 from weaver_sandbox.config.scenario import Scenario
 from weaver_sandbox.core.kinematics import feet_in_body
 from weaver_sandbox.core.operators import CourseLine, OperatedCommand, PlanarPose, make_operator
-from weaver_sandbox.core.robot import N_JOINTS, N_LEGS, WEAVER, WeaverParams
+from weaver_sandbox.core.robot import JOINT_NAMES, N_JOINTS, N_LEGS, WEAVER, WeaverParams
 from weaver_sandbox.core.termination import Status, TerminationRules
 
 #: Order of the random streams spawned from the scenario seed (append only: keeps old seeds valid).
@@ -44,6 +44,13 @@ class RunResult:
     wall_time_s: float = 0.0
     message: str = ""
     peak_rss_mib: float = 0.0  #: the process's peak resident memory when the run ended (MiB; 0 if unknown)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The series as named 1-D columns (N,), as ``series.csv`` has them (``q_rad[:, 2, 4]`` is
+        ``q_rad_l3_tarsus``): ``pandas.DataFrame(result.columns())`` where pandas is installed."""
+        from weaver_sandbox.io.results import flatten_series
+
+        return flatten_series(self.series, list(JOINT_NAMES))
 
 
 def random_streams(seed: int) -> dict[str, np.random.Generator]:
