@@ -236,7 +236,7 @@ def operated_command(scenario: Scenario, truth) -> OperatedCommand:
     return OperatedCommand(operator, scripted, course, planar_pose(truth))
 
 
-class _Bounds:
+class TerrainBounds:
     """The terrain's surface extent as two per-tick flags: body on it, body beside it."""
 
     def __init__(self, terrain) -> None:

@@ -37,7 +37,7 @@ from weaver_sandbox.core.termination import COMPLETED, DIVERGED, Status, Termina
 from weaver_sandbox.studies.runner import (
     RunResult,
     SeriesRecorder,
-    _Bounds,
+    TerrainBounds,
     build_scenario_controller,
     build_simulation,
     course_heading_rad,
@@ -83,7 +83,7 @@ class _Run:
     rec: SeriesRecorder
     monitor: TerminationMonitor
     command: object
-    bounds: _Bounds
+    bounds: TerrainBounds
     obs: Observation
     truth: object
     n_ticks: int
@@ -155,7 +155,7 @@ class Simulation:
         command = operated_command(scenario, truth)
         if hasattr(controller, "set_command"):
             controller.set_command(command)
-        bounds = _Bounds(robot.terrain)
+        bounds = TerrainBounds(robot.terrain)
         obs = robot.read()
         controller.reset(obs)
         return _Run(scenario, robot, controller, rec, monitor, command, bounds, obs, truth, n_ticks, heading,
