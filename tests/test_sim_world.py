@@ -21,11 +21,12 @@ from weaver_sandbox.core.kinematics import (
     world_from_body,
 )
 from weaver_sandbox.core.robot import WEAVER
+from weaver_sandbox.sim.engine import REFERENCE_SUBSTEPS
 from weaver_sandbox.sim.flat_ground import FlatGround
 from weaver_sandbox.sim.imu_model import ImuModel
 from weaver_sandbox.sim.materials import RUBBER_ON
 from weaver_sandbox.sim.servo_model import ServoBank
-from weaver_sandbox.sim.world import DEFAULT_SUBSTEPS, SimRobot, substeps_for
+from weaver_sandbox.sim.world import SimRobot, substeps_for
 
 pytestmark = pytest.mark.sim
 
@@ -191,7 +192,7 @@ def test_deterministic_bit_identical():
 
 
 def test_control_period_must_be_a_multiple_of_the_physics_step():
-    assert substeps_for(1 / 38, 1 / (38 * DEFAULT_SUBSTEPS)) == DEFAULT_SUBSTEPS
+    assert substeps_for(1 / 38, 1 / (38 * REFERENCE_SUBSTEPS)) == REFERENCE_SUBSTEPS
     assert substeps_for(0.02, 0.001) == 20
     for control, physics in ((1 / 38, 1e-3), (0.01, 0.003), (0.001, 0.002), (0.0, 0.001), (0.01, float("nan"))):
         with pytest.raises(ValueError):
@@ -203,7 +204,7 @@ def test_control_period_must_be_a_multiple_of_the_physics_step():
 def test_interface_gains_and_goal_validation():
     with SimRobot(settle_s=0.2) as sim:
         assert isinstance(sim, RobotInterface) and isinstance(sim, SupportsPidGains)
-        assert sim.dt_s == pytest.approx(1 / 38) and sim.substeps == DEFAULT_SUBSTEPS
+        assert sim.dt_s == pytest.approx(1 / 38) and sim.substeps == REFERENCE_SUBSTEPS
         obs = sim.read()
         assert obs.t_s == 0.0 and obs.q_rad.shape == obs.current_a.shape == (6, 5)
         with pytest.raises(ValueError):

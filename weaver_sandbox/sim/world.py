@@ -9,10 +9,11 @@ Rates
 -----
 Control period ``control_dt_s`` = 1/38 s by default: the real robot's servo bus ran at 38 Hz (table
 III). The physics step ``physics_dt_s`` must divide it exactly (checked to 1e-9 relative; ValueError
-otherwise); this class defaults to 26 substeps (988 Hz), scenarios to 30 (1140 Hz, ``sim.physics_rate_hz``):
+otherwise); it defaults to the reference profile's 30 substeps (1140 Hz,
+:data:`weaver_sandbox.sim.engine.REFERENCE_SUBSTEPS`, the scenarios' ``sim.physics_rate_hz``; D-150):
 the servo model's position loop runs every physics step like the ~1 kHz firmware loop it models; explicit
-integration of the servo torque is stable up to about 8 ms with the armature in the link inertias
-(urdf_gen), so ~1 ms keeps a margin of about 8; the 100 Hz IMU is sampled on its own clock at the first
+integration of the servo torque is stable with the armature in the link inertias (urdf_gen) at a
+margin of about 3 at 1140 Hz (D-030); the 100 Hz IMU is sampled on its own clock at the first
 physics step at or after each instant (<= one step of lag).
 
 Bullet's solver and contact parameters come from ``engine`` (:mod:`weaver_sandbox.sim.engine`; PyBullet's
@@ -55,7 +56,7 @@ from weaver_sandbox.core.kinematics import (
 )
 from weaver_sandbox.core.robot import GRAVITY_M_S2, JOINT_NAMES, N_JOINTS, N_LEGS, WEAVER, WeaverParams
 from weaver_sandbox.sim.contact import FootContactDriver, FootFriction, StickSlipFriction, SurfaceMap
-from weaver_sandbox.sim.engine import EngineSettings, configure_engine
+from weaver_sandbox.sim.engine import REFERENCE_SUBSTEPS, EngineSettings, configure_engine
 from weaver_sandbox.sim.flat_ground import FlatGround, Terrain
 from weaver_sandbox.sim.ground_truth import GroundTruth, classify_contacts
 from weaver_sandbox.sim.imu_model import ImuModel
@@ -65,8 +66,7 @@ from weaver_sandbox.sim.servo_model import PidGains, ServoBank, quantise_positio
 #: The generated URDF (``weaver urdf``), relative to the repository root.
 DEFAULT_URDF = Path(__file__).resolve().parents[2] / "urdf" / "weaver.urdf"
 DEFAULT_CONTROL_DT_S = 1.0 / paper.SERVO_BUS_RATE_HZ
-DEFAULT_SUBSTEPS = 26
-DEFAULT_PHYSICS_DT_S = DEFAULT_CONTROL_DT_S / DEFAULT_SUBSTEPS
+DEFAULT_PHYSICS_DT_S = DEFAULT_CONTROL_DT_S / REFERENCE_SUBSTEPS
 _RATIO_RTOL = 1e-9
 
 
