@@ -15,6 +15,7 @@ from pydantic import Field, ValidationError, ValidationInfo, field_validator, mo
 
 from weaver_sandbox.config.loader import show_value
 from weaver_sandbox.core import paper
+from weaver_sandbox.core.gait.patterns import DEFAULT_STEP_HEIGHT_M
 from weaver_sandbox.core.params import StrictModel
 from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 
@@ -64,7 +65,7 @@ class Gait(StrictModel):
 
     pattern: Literal["tripod", "wave", "ripple", "custom"] = "tripod"
     stride_frequency_hz: float = Field(1.0, gt=0, le=5)
-    step_height_m: float = Field(0.05, gt=0, le=0.15)
+    step_height_m: float = Field(DEFAULT_STEP_HEIGHT_M, gt=0, le=0.15)
     duty_factor: float | None = Field(None, gt=0, lt=1, validate_default=True)
     phase_offsets: list[Annotated[float, Field(ge=0, lt=1)]] | None = Field(
         None, min_length=6, max_length=6, validate_default=True

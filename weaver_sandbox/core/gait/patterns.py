@@ -46,6 +46,12 @@ GAIT_PATTERNS: Mapping[str, GaitPattern] = MappingProxyType(
 )
 
 
+#: Step height: the swing apex above the chord, m. No source gives Weaver's (the paper states none;
+#: OpenSHC makes it a run-time setting), so the scenarios' documented 0.05 m is the one value (D-151);
+#: ``config/sections.py`` imports it.
+DEFAULT_STEP_HEIGHT_M = 0.05
+
+
 @dataclass(frozen=True)
 class GaitParams:
     """Gait parameters (SI units).
@@ -57,7 +63,7 @@ class GaitParams:
 
     pattern: str = "tripod"
     stride_frequency_hz: float = 1.0
-    step_height_m: float = 0.04
+    step_height_m: float = DEFAULT_STEP_HEIGHT_M
     #: ASSUMPTION: the leg's reach is small (femur 0.1065 m, tibia 0.088 m); 0.06 m keeps every foot of
     #: a tripod stance reachable with the tarsus vertical (tests/test_gait.py checks it with the IK).
     max_stride_length_m: float = 0.06
