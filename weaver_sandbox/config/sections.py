@@ -15,7 +15,7 @@ from pydantic import Field, ValidationError, ValidationInfo, field_validator, mo
 
 from weaver_sandbox.config.loader import show_value
 from weaver_sandbox.core import paper
-from weaver_sandbox.core.gait.patterns import DEFAULT_STEP_HEIGHT_M
+from weaver_sandbox.core.gait.patterns import DEFAULT_STEP_HEIGHT_M, pattern_problems
 from weaver_sandbox.core.params import StrictModel
 from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 
@@ -66,29 +66,18 @@ class Gait(StrictModel):
     pattern: Literal["tripod", "wave", "ripple", "custom"] = "tripod"
     stride_frequency_hz: float = Field(1.0, gt=0, le=5)
     step_height_m: float = Field(DEFAULT_STEP_HEIGHT_M, gt=0, le=0.15)
-    duty_factor: float | None = Field(None, gt=0, lt=1, validate_default=True)
-    phase_offsets: list[Annotated[float, Field(ge=0, lt=1)]] | None = Field(
-        None, min_length=6, max_length=6, validate_default=True
-    )
+    duty_factor: float | None = Field(None, gt=0, lt=1)
+    phase_offsets: list[Annotated[float, Field(ge=0, lt=1)]] | None = Field(None, min_length=6, max_length=6)
 
-    @field_validator("duty_factor")
-    @classmethod
-    def _duty_for_custom(cls, v: float | None, info: ValidationInfo) -> float | None:
-        if v is None and info.data.get("pattern") == "custom":
-            raise ValueError("required when pattern is custom")
-        return v
+    @model_validator(mode="after")
+    def _pattern_rule(self) -> Gait:
+        from weaver_sandbox.config.controller import _error
 
-    @field_validator("phase_offsets")
-    @classmethod
-    def _phases_only_for_custom(cls, v: list[float] | None, info: ValidationInfo) -> list[float] | None:
-        pattern = info.data.get("pattern")
-        if pattern == "custom" and v is None:
-            raise ValueError("required when pattern is custom (6 values in [0, 1))")
-        if pattern not in (None, "custom") and v is not None:
-            raise ValueError(f"only allowed with pattern custom (pattern is {pattern})")
-        return v
-
-
+        problems = pattern_problems(self.pattern, self.duty_factor, self.phase_offsets)
+        if problems:
+            raise ValidationError.from_exception_data(
+                "gait", [_error((key,), getattr(self, key), problem) for key, problem in problems])
+        return self
 
 
 class Imu(StrictModel):

@@ -46,6 +46,25 @@ GAIT_PATTERNS: Mapping[str, GaitPattern] = MappingProxyType(
 )
 
 
+def pattern_problems(pattern: str, duty_factor: float | None,
+                     phase_offsets: tuple[float, ...] | list[float] | None) -> list[tuple[str, str]]:
+    """The custom-pattern rule, the one check of it (``GaitParams`` and the scenario's ``gait`` section
+    both call it): ``(key, problem)`` for each part broken, empty if it holds.
+
+    ``custom`` needs both ``duty_factor`` and ``phase_offsets``; a named pattern (:data:`GAIT_PATTERNS`)
+    fixes its offsets (its duty factor may be overridden); any other name is unknown. Values are checked
+    elsewhere (:class:`GaitPattern`, the file's bounds).
+    """
+    if pattern == "custom":
+        missing = (("duty_factor", duty_factor, ""), ("phase_offsets", phase_offsets, f" ({N_LEGS} values in [0, 1))"))
+        return [(key, f"required when pattern is custom{hint}") for key, value, hint in missing if value is None]
+    if pattern in GAIT_PATTERNS:
+        if phase_offsets is not None:
+            return [("phase_offsets", f"only allowed with pattern custom (pattern is {pattern})")]
+        return []
+    return [("pattern", f"unknown gait pattern {pattern!r}; choose one of {sorted(GAIT_PATTERNS)} or 'custom'")]
+
+
 #: Step height: the swing apex above the chord, m. No source gives Weaver's (the paper states none;
 #: OpenSHC makes it a run-time setting), so the scenarios' documented 0.05 m is the one value (D-151);
 #: ``config/sections.py`` imports it.
@@ -76,19 +95,13 @@ class GaitParams:
     late_liftoff_max: float = 0.5
 
     def __post_init__(self) -> None:
+        problems = pattern_problems(self.pattern, self.duty_factor, self.phase_offsets)
+        if problems:
+            raise ValueError("; ".join(f"{key}: {problem}" for key, problem in problems))
         if self.pattern == "custom":
-            if self.duty_factor is None or self.phase_offsets is None:
-                raise ValueError("gait pattern 'custom' needs both duty_factor and phase_offsets")
             GaitPattern(float(self.duty_factor), tuple(float(o) for o in self.phase_offsets))
-        elif self.pattern in GAIT_PATTERNS:
-            if self.phase_offsets is not None:
-                raise ValueError(f"gait pattern {self.pattern!r} fixes the phase_offsets; "
-                                 "use pattern 'custom' to set them")
-            if self.duty_factor is not None:
-                GaitPattern(float(self.duty_factor), GAIT_PATTERNS[self.pattern].phase_offsets)
-        else:
-            raise ValueError(f"unknown gait pattern {self.pattern!r}; choose one of "
-                             f"{sorted(GAIT_PATTERNS)} or 'custom'")
+        elif self.duty_factor is not None:
+            GaitPattern(float(self.duty_factor), GAIT_PATTERNS[self.pattern].phase_offsets)
         for name in ("stride_frequency_hz", "max_stride_length_m", "max_accel_mps2", "max_yaw_accel_rad_s2",
                      "step_height_rate_mps"):
             if not getattr(self, name) > 0:
