@@ -28,7 +28,7 @@ def test_reference_profile_equals_the_defaults():
 
 
 def test_fast_profile_wins_over_the_files_rate():
-    sim = load_scenario("testbed", ["sim.profile=fast"]).sim  # the file writes physics_rate_hz: 1140
+    sim = load_scenario("testbed", ["sim.physics_rate_hz=570", "sim.profile=fast"]).sim  # a rate written
     preset = PROFILES["fast"]
     assert sim.physics_rate_hz == preset["physics_rate_hz"]
     assert sim.solver_iterations == preset["solver_iterations"]

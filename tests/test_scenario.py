@@ -175,9 +175,9 @@ BAD_OVERRIDES = [
 @pytest.mark.parametrize(("override", "key", "fragment"), BAD_OVERRIDES, ids=[o for o, _, _ in BAD_OVERRIDES])
 def test_bad_override_is_reported_like_a_bad_file(override, key, fragment):
     with pytest.raises(ScenarioError) as info:
-        load_scenario("slope_20", [override])
+        load_scenario("slope_30", [override])  # writes terrain.angle_deg, a slope-only key
     text = str(info.value)
-    assert "\n" not in text and text.split(": ")[0].endswith("slope_20.yaml")
+    assert "\n" not in text and text.split(": ")[0].endswith("slope_30.yaml")
     assert f"{key}: " in text and fragment in text, text
 
 

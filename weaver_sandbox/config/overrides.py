@@ -36,10 +36,11 @@ def parse_override(text: str, shown: str, error: ErrorFactory = ConfigError) -> 
 
 
 def apply_override(data: dict, parts: Sequence[str], value: Any, *, shown: str, text: str,
-                   new_section: Callable[[str], dict] = lambda name: {},
+                   new_section: Callable[[tuple[str, ...]], Any] = lambda path: {},
                    error: ErrorFactory = ConfigError) -> None:
-    """Set ``data[p0][p1]... = value``, creating missing sections (a top-level one from
-    ``new_section(name)``); list items by integer index."""
+    """Set ``data[p0][p1]... = value``, creating each missing node on the way as ``new_section(path)``
+    (``path`` the key parts down to it: a section, or the default list a file left out); list items
+    by integer index."""
     node: Any = data
     for depth, part in enumerate(parts):
         last = depth == len(parts) - 1
@@ -49,7 +50,7 @@ def apply_override(data: dict, parts: Sequence[str], value: Any, *, shown: str, 
                 node[part] = value
             else:
                 if node.get(part) is None:
-                    node[part] = new_section(part) if depth == 0 else {}
+                    node[part] = new_section(tuple(parts[: depth + 1]))
                 node = node[part]
         elif isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
@@ -65,7 +66,7 @@ def apply_override(data: dict, parts: Sequence[str], value: Any, *, shown: str, 
 
 
 def apply_overrides(data: dict, overrides: Sequence[str], *, shown: str,
-                    new_section: Callable[[str], dict] = lambda name: {},
+                    new_section: Callable[[tuple[str, ...]], Any] = lambda path: {},
                     error: ErrorFactory = ConfigError) -> dict[str, str]:
     """Apply every override in order; returns dotted key -> override text (for error messages)."""
     if isinstance(overrides, str):

@@ -172,11 +172,24 @@ def _resolve(path_or_name: str | Path) -> tuple[Path, str, bool]:
     return path, one_line(shown, MAX_SHOWN_PATH_CHARS), bare
 
 
-def _new_section(name: str) -> dict:
-    """A new top-level section for an override; the terrain section gets its default ``type``."""
-    field = Scenario.model_fields.get(name)
-    default = field.get_default(call_default_factory=True) if field is not None else None
-    return {"type": default.type} if isinstance(getattr(default, "type", None), str) else {}
+def _new_section(path: tuple[str, ...]) -> Any:
+    """A node an override needs that the file leaves out: the terrain section with its default ``type``,
+    a copy of a default list (so ``sim.imu.bias_deg.1=0.5`` works on a file without ``bias_deg``), or
+    an empty section."""
+    model: type[BaseModel] = Scenario
+    for depth, part in enumerate(path):
+        field = model.model_fields.get(part)
+        if field is None:
+            return {}
+        default = field.get_default(call_default_factory=True)
+        if depth == len(path) - 1:
+            if isinstance(default, (list, tuple)):
+                return list(default)
+            return {"type": default.type} if isinstance(default, TerrainConfig) else {}
+        if not isinstance(default, BaseModel):
+            return {}
+        model = type(default)
+    return {}
 
 
 def load_scenario(path_or_name: str | Path, overrides: Sequence[str] = (), *, import_files: bool = True,

@@ -137,8 +137,8 @@ class Sim(StrictModel):
 
     ``profile`` names a preset (:data:`weaver_sandbox.sim.engine.PROFILES`): ``reference`` (1140 Hz,
     Bullet's defaults) or ``fast``. A profile sets the physics rate and the solver keys and wins over
-    the same keys written in the file (every built-in scenario writes ``physics_rate_hz``), so
-    ``sim.profile=fast`` switches any scenario; ``null`` (default) uses the keys as written.
+    the same keys written in the file or set by an override, so ``sim.profile=fast`` switches any
+    scenario; ``null`` (default) uses the keys as written.
     """
 
     profile: str | None = Field(None, description="named preset: reference | fast; null = keys as written")
