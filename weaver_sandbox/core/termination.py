@@ -8,14 +8,15 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from enum import Enum
 
 import numpy as np
 
+from weaver_sandbox.core.enums import WordEnum
 
-class Status(str, Enum):
-    """How a run ended. A ``str`` subclass whose ``str()``, format and JSON are the bare value
-    (``"completed"``), so metrics.json, CSV tables and reports read the same as plain strings."""
+
+class Status(WordEnum):
+    """How a run ended; ``str()``, format and JSON are the bare value (``"completed"``), so metrics.json,
+    CSV tables and reports read the same as plain strings (:class:`~weaver_sandbox.core.enums.WordEnum`)."""
 
     COMPLETED = "completed"
     GOAL_REACHED = "goal_reached"
@@ -24,12 +25,6 @@ class Status(str, Enum):
     DIVERGED = "diverged"
     #: The body walked off the side of the terrain's surface (a traversal that failed: it is not on it).
     LEFT_TERRAIN = "left_terrain"
-
-    def __str__(self) -> str:
-        return self.value
-
-    def __format__(self, spec: str) -> str:
-        return format(self.value, spec)
 
 
 COMPLETED = Status.COMPLETED

@@ -7,24 +7,19 @@ claim's parts); ``"no"`` where it does not hold; ``"not tested"`` where the runs
 
 from __future__ import annotations
 
-from enum import Enum
 from typing import TypedDict
 
+from weaver_sandbox.core.enums import WordEnum
 
-class Verdict(str, Enum):
-    """A check's verdict. A ``str`` subclass whose ``str()``, format and JSON are the bare word, so
-    reproduce.json and the report read exactly as with plain strings (and are read back as such)."""
+
+class Verdict(WordEnum):
+    """A check's verdict; ``str()``, format and JSON are the bare word, so reproduce.json and the report
+    read exactly as with plain strings (and are read back as such; :class:`~weaver_sandbox.core.enums.WordEnum`)."""
 
     YES = "yes"
     PARTLY = "partly"
     NO = "no"
     NOT_TESTED = "not tested"
-
-    def __str__(self) -> str:
-        return self.value
-
-    def __format__(self, spec: str) -> str:
-        return format(self.value, spec)
 
 
 YES, PARTLY, NO, NOT_TESTED = Verdict.YES, Verdict.PARTLY, Verdict.NO, Verdict.NOT_TESTED
