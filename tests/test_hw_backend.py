@@ -10,6 +10,7 @@ import pytest
 from test_hw_rig import BASE, Q_START, RATE_HZ, _run_until_stop, assert_bus_goals_within_limits, rig
 
 from weaver_sandbox.core.controllers import build_controller, ramped_command
+from weaver_sandbox.core.dynamixel.units import RAD_PER_TICK
 from weaver_sandbox.core.interface import RobotInterface, SupportsPidGains
 from weaver_sandbox.core.kinematics import nominal_stance_q
 from weaver_sandbox.hardware import protocol as pr
@@ -49,7 +50,7 @@ def test_start_up_makes_no_jump():
         assert any(abs(s.goal_ticks - s.present_ticks) > 50 for s in before.values())  # stale goals would jump
         with DynamixelRobot(cfg) as robot:
             obs = robot.read()
-            np.testing.assert_allclose(obs.q_rad, Q_START, atol=pr.RAD_PER_TICK)
+            np.testing.assert_allclose(obs.q_rad, Q_START, atol=RAD_PER_TICK)
             for _ in range(40):  # hold the start pose for 0.27 s
                 robot.read()
                 robot.write_goal_positions(obs.q_rad)
@@ -140,7 +141,7 @@ def test_out_of_limit_and_large_goals_never_reach_the_bus():
                 assert robot.last_guard.clamped_to_limits.all()
                 robot.step()
         assert_bus_goals_within_limits(emu, cfg)
-        step_ticks = cfg.max_goal_step_rad / pr.RAD_PER_TICK + 1
+        step_ticks = cfg.max_goal_step_rad / RAD_PER_TICK + 1
         per_servo = {}
         for g in emu.goal_log():
             per_servo.setdefault(g.dxl_id, []).append(g.ticks)
@@ -350,7 +351,7 @@ def test_dry_run_sends_nothing_and_records_what_it_would_send():
         assert not any(s.torque_enabled for s in emu.snapshot().values())
         assert len(robot.would_send) == 10
         step = np.abs(np.diff([t for _, t in robot.would_send], axis=0)).max()
-        assert step <= cfg.max_goal_step_rad / pr.RAD_PER_TICK + 1
+        assert step <= cfg.max_goal_step_rad / RAD_PER_TICK + 1
 
 
 def test_pid_gains_are_written():
@@ -387,7 +388,7 @@ def test_imu_plugin_direction_and_torque_estimate():
         with DynamixelRobot(cfg) as robot:
             obs = robot.read()
             assert obs.imu_roll_rad == pytest.approx(np.radians(3.0)) and obs.imu_rate_rad_s[2] == 0.1
-            np.testing.assert_allclose(obs.q_rad[0, 2], -Q_START[0, 2], atol=pr.RAD_PER_TICK)
+            np.testing.assert_allclose(obs.q_rad[0, 2], -Q_START[0, 2], atol=RAD_PER_TICK)
             goal = obs.q_rad.copy()
             goal[0, 2] += 0.05
             for _ in range(4):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from dynamixel_sdk import PacketHandler
 
+from weaver_sandbox.core.dynamixel.units import RAD_PER_TICK
 from weaver_sandbox.hardware import protocol as pr
 
 
@@ -120,7 +121,7 @@ def test_joint_angle_tick_round_trip(direction, offset):
     q = np.linspace(-2.5, 2.5, 41)
     ticks = pr.rad_to_ticks(q, direction, offset)
     back = pr.ticks_to_rad(ticks, direction, offset)
-    assert np.abs(back - q).max() <= pr.RAD_PER_TICK / 2 + 1e-12
+    assert np.abs(back - q).max() <= RAD_PER_TICK / 2 + 1e-12
     assert pr.rad_to_ticks(0.0, direction, offset) == 2048 + offset
     assert np.sign(pr.rad_to_ticks(0.5, direction, offset) - 2048 - offset) == direction
 

@@ -17,6 +17,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
+from weaver_sandbox.core.dynamixel.units import TICKS_PER_REV
 from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.params import FloatPair, StrictModel
 from weaver_sandbox.core.robot import JOINT_NAMES, N_LEGS, SERVOS, WEAVER, ServoSpec
@@ -169,7 +170,7 @@ class HardwareConfig(StrictModel):
             for name, servo in joints.items():
                 lo, hi = np.radians(self.joint_limits_deg[name])
                 ticks = pr.rad_to_ticks(np.array([lo, hi]), servo.direction, servo.zero_offset_ticks)
-                if ticks.min() < 0 or ticks.max() > pr.TICKS_PER_REV - 1:
+                if ticks.min() < 0 or ticks.max() > TICKS_PER_REV - 1:
                     raise ValueError(f"legs.{leg}.{name}: joint limits map to ticks {ticks.tolist()} outside 0..4095 "
                                      "(check zero_offset_ticks)")
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from weaver_sandbox.core.dynamixel.units import CURRENT_UNIT_A, VOLTAGE_UNIT_V
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.bus import TICK_LAYOUT, tick_offsets
@@ -84,10 +85,10 @@ def decode_block(joints: JointMap, block: dict[int, bytes], t_s: float) -> tuple
         return (pr.to_signed(value, 8 * size) if signed else value).reshape(6, 5)
 
     q = joints.to_rad(field_(Addr.PRESENT_POSITION, True))
-    current = joints.direction * field_(Addr.PRESENT_CURRENT, True) * pr.AMPERE_PER_CURRENT_UNIT
+    current = joints.direction * field_(Addr.PRESENT_CURRENT, True) * CURRENT_UNIT_A
     obs = Observation(t_s=t_s, q_rad=q, current_a=current, torque_nm=joints.k_c * current)
     status = BusStatus(
         t_s, field_(Addr.HARDWARE_ERROR_STATUS), field_(Addr.PRESENT_TEMPERATURE).astype(float),
-        field_(Addr.PRESENT_INPUT_VOLTAGE) * pr.VOLT_PER_VOLTAGE_UNIT, field_(Addr.TORQUE_ENABLE) == 1,
+        field_(Addr.PRESENT_INPUT_VOLTAGE) * VOLTAGE_UNIT_V, field_(Addr.TORQUE_ENABLE) == 1,
         field_(Addr.BUS_WATCHDOG) == 0xFF)
     return obs, status

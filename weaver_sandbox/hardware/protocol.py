@@ -87,16 +87,6 @@ def decode_hardware_error(status: int) -> list[str]:
     return names
 
 
-# --- units (the facts: weaver_sandbox.core.dynamixel.units) ----------------------------------
-
-TICKS_PER_REV = units.TICKS_PER_REV
-RAD_PER_TICK = units.RAD_PER_TICK
-CENTER_TICKS = units.CENTER_TICKS
-AMPERE_PER_CURRENT_UNIT = units.CURRENT_UNIT_A
-VOLT_PER_VOLTAGE_UNIT = units.VOLTAGE_UNIT_V
-WATCHDOG_UNIT_S = units.WATCHDOG_UNIT_S
-
-
 def to_signed(value, bits: int):
     """Two's complement: unsigned ``bits``-wide integers (scalar or array) to signed."""
     v = np.asarray(value, dtype=np.int64)
@@ -252,11 +242,11 @@ def rad_to_ticks(q_rad, direction, zero_offset_ticks):
     Rounded to the nearest integer tick; broadcasts.
     """
     q = np.asarray(q_rad, dtype=float)
-    ticks = CENTER_TICKS + np.asarray(zero_offset_ticks) + np.asarray(direction) * q / RAD_PER_TICK
+    ticks = units.CENTER_TICKS + np.asarray(zero_offset_ticks) + np.asarray(direction) * q / units.RAD_PER_TICK
     return np.rint(ticks).astype(np.int64)
 
 
 def ticks_to_rad(ticks, direction, zero_offset_ticks):
     """Present Position ticks (signed) to joint angle in rad; inverse of :func:`rad_to_ticks`."""
     t = np.asarray(ticks, dtype=float)
-    return np.asarray(direction) * (t - CENTER_TICKS - np.asarray(zero_offset_ticks)) * RAD_PER_TICK
+    return np.asarray(direction) * (t - units.CENTER_TICKS - np.asarray(zero_offset_ticks)) * units.RAD_PER_TICK

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from weaver_sandbox.core.dynamixel.units import VOLTAGE_UNIT_V
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.bus import Bus, indirect_map
 from weaver_sandbox.hardware.joints import JointMap
@@ -86,7 +87,7 @@ def probe_one(bus: Bus, joints: JointMap, k: int) -> ServoProbe:
     q = joints.to_rad(item(Addr.PRESENT_POSITION, True), k)
     return ServoProbe(dxl_id, name, expected, model, None if fw is None else fw[0],
                       bool(item(Addr.TORQUE_ENABLE)), item(Addr.HARDWARE_ERROR_STATUS), float(np.degrees(q)),
-                      item(Addr.PRESENT_INPUT_VOLTAGE) * pr.VOLT_PER_VOLTAGE_UNIT,
+                      item(Addr.PRESENT_INPUT_VOLTAGE) * VOLTAGE_UNIT_V,
                       float(item(Addr.PRESENT_TEMPERATURE)), limits=joints.status_limits)
 
 

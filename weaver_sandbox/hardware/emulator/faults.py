@@ -6,8 +6,9 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
+from weaver_sandbox.core.dynamixel.units import VOLTAGE_UNIT_V
 from weaver_sandbox.core.errors import InputError
-from weaver_sandbox.hardware.protocol import MAX_ID, VOLT_PER_VOLTAGE_UNIT, HardwareError
+from weaver_sandbox.hardware.protocol import MAX_ID, HardwareError
 
 
 class FaultKind(str, Enum):
@@ -38,7 +39,7 @@ _FAULT_RANGE = {
     FaultKind.SLOW: (0.0, math.inf, False, "a delay in ms"),
     FaultKind.HW_ERROR: (0.0, 255.0, True, "error bits"),
     FaultKind.OVERHEAT: (0.0, 255.0, False, "a temperature in deg C"),
-    FaultKind.VOLTAGE: (0.0, 0xFFFF * VOLT_PER_VOLTAGE_UNIT, False, "a voltage in V"),
+    FaultKind.VOLTAGE: (0.0, 0xFFFF * VOLTAGE_UNIT_V, False, "a voltage in V"),
     FaultKind.WRONG_MODEL: (0.0, float(0xFFFF), True, "a model number"),
 }
 

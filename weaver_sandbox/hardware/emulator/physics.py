@@ -24,6 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from weaver_sandbox.core.dynamixel.units import CENTER_TICKS, RAD_PER_TICK
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.emulator.link import LinkWriter
 from weaver_sandbox.hardware.emulator.servo import EmulatedServo
@@ -69,7 +70,7 @@ class SimPlant:
         return np.rint(self._ticks(self.obs.q_rad.ravel())).astype(int).reshape(6, 5)
 
     def _ticks(self, q_rad: np.ndarray) -> np.ndarray:
-        return pr.CENTER_TICKS + self.zero + self.direction * q_rad / pr.RAD_PER_TICK
+        return CENTER_TICKS + self.zero + self.direction * q_rad / RAD_PER_TICK
 
     # -- Plant ----------------------------------------------------------------------------------
     def now(self, wall_s: float) -> float:
@@ -107,7 +108,7 @@ class SimPlant:
     def _step(self, wall_s: float) -> None:
         servos = [self._servos[i] for i in self.ids]
         goal_ticks = np.array([s.get(Addr.GOAL_POSITION, signed=True) for s in servos], dtype=float)
-        q_goal = ((goal_ticks - pr.CENTER_TICKS - self.zero) * pr.RAD_PER_TICK * self.direction).reshape(6, 5)
+        q_goal = ((goal_ticks - CENTER_TICKS - self.zero) * RAD_PER_TICK * self.direction).reshape(6, 5)
         self._apply_gains(servos)
         self.sim.write_goal_positions(q_goal)
         self.sim.step()

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
-from weaver_sandbox.hardware import protocol as pr
+from weaver_sandbox.core.dynamixel.units import CURRENT_UNIT_A, RAD_PER_TICK
 from weaver_sandbox.hardware.emulator.servo import DEFAULT_P_GAIN, EmulatedServo
 from weaver_sandbox.hardware.protocol import Addr
 
@@ -85,11 +85,11 @@ class FirstOrderPlant:
             return
         k = s.get(Addr.POSITION_P_GAIN) / DEFAULT_P_GAIN / TAU_AT_DEFAULT_P_S  # 1/s
         speed = s.spec.no_load_speed_rad_s
-        e0 = (s.get(Addr.GOAL_POSITION, signed=True) - s.position_ticks) * pr.RAD_PER_TICK
+        e0 = (s.get(Addr.GOAL_POSITION, signed=True) - s.position_ticks) * RAD_PER_TICK
         e1 = first_order_error(e0, k, speed, dt)
-        s.position_ticks += (e0 - e1) / pr.RAD_PER_TICK
+        s.position_ticks += (e0 - e1) / RAD_PER_TICK
         s.velocity_rad_s = max(-speed, min(speed, k * e1))
-        limit_a = s.get(Addr.CURRENT_LIMIT) * pr.AMPERE_PER_CURRENT_UNIT
+        limit_a = s.get(Addr.CURRENT_LIMIT) * CURRENT_UNIT_A
         raw_a = s.spec.stall_current_a * k * TAU_AT_DEFAULT_P_S * e1 / ERROR_AT_STALL_RAD
         s.current_a = max(-limit_a, min(limit_a, raw_a))
         s.saturated_s = s.saturated_s + dt if abs(raw_a) >= limit_a else 0.0

@@ -21,6 +21,13 @@ from dataclasses import dataclass
 from weaver_sandbox.core.dynamixel import units
 from weaver_sandbox.core.dynamixel.datasheet import ServoSpec
 from weaver_sandbox.core.dynamixel.identified import AMBIENT_C
+from weaver_sandbox.core.dynamixel.units import (
+    CENTER_TICKS,
+    CURRENT_UNIT_A,
+    TICKS_PER_REV,
+    VOLTAGE_UNIT_V,
+    WATCHDOG_UNIT_S,
+)
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.emulator.faults import FaultKind
 from weaver_sandbox.hardware.protocol import Addr, HardwareError, StatusError
@@ -41,7 +48,7 @@ class ServoSetup:
 
     dxl_id: int
     spec: ServoSpec
-    initial_ticks: int = pr.CENTER_TICKS
+    initial_ticks: int = CENTER_TICKS
 
 
 @dataclass(frozen=True)
@@ -87,7 +94,7 @@ class EmulatedServo:
 
     # -- control table --------------------------------------------------------------------------
     def _factory_reset(self, dxl_id: int) -> None:
-        current_limit = min(2047, int(round(self.spec.stall_current_a / pr.AMPERE_PER_CURRENT_UNIT)))
+        current_limit = min(2047, int(round(self.spec.stall_current_a / CURRENT_UNIT_A)))
         self._set(Addr.MODEL_NUMBER, self.spec.model_number)
         self._set(Addr.FIRMWARE_VERSION, FIRMWARE_VERSION)
         self._set(Addr.ID, dxl_id)
@@ -100,7 +107,7 @@ class EmulatedServo:
         self._set(Addr.PWM_LIMIT, 885)
         self._set(Addr.CURRENT_LIMIT, current_limit)
         self._set(Addr.VELOCITY_LIMIT, 1023)
-        self._set(Addr.MAX_POSITION_LIMIT, pr.TICKS_PER_REV - 1)
+        self._set(Addr.MAX_POSITION_LIMIT, TICKS_PER_REV - 1)
         self._set(Addr.MIN_POSITION_LIMIT, 0)
         # Shutdown(63) factory value 0x34: overheating, electrical shock, overload
         self._set(Addr.SHUTDOWN, int(HardwareError.OVERHEATING | HardwareError.ELECTRICAL_SHOCK
@@ -114,7 +121,7 @@ class EmulatedServo:
         self._set(Addr.VELOCITY_I_GAIN, 1920)
         self._set(Addr.VELOCITY_P_GAIN, 100)
         self._set(Addr.POSITION_P_GAIN, DEFAULT_P_GAIN)
-        self._set(Addr.GOAL_POSITION, pr.CENTER_TICKS)
+        self._set(Addr.GOAL_POSITION, CENTER_TICKS)
         self._set(Addr.GOAL_CURRENT, self.get(Addr.CURRENT_LIMIT))
         self.saturated_s = 0.0
 
@@ -229,7 +236,7 @@ class EmulatedServo:
 
     def _check_watchdog(self, t_s: float) -> None:
         units = self.table[Addr.BUS_WATCHDOG]
-        if 0 < units < 0x80 and self.torque_on and t_s - self.last_contact_s > units * pr.WATCHDOG_UNIT_S:
+        if 0 < units < 0x80 and self.torque_on and t_s - self.last_contact_s > units * WATCHDOG_UNIT_S:
             # e-manual, Bus Watchdog(98): the servo stops (torque stays on: it holds where it is) and the
             # item reads -1; goal writes are refused until 0 is written (see write)
             self._set(Addr.GOAL_POSITION, int(round(self.position_ticks)))
@@ -241,7 +248,7 @@ class EmulatedServo:
         voltage = forced.get(FaultKind.VOLTAGE, self.supply_v)
         if temperature > self.table[Addr.TEMPERATURE_LIMIT]:
             status |= HardwareError.OVERHEATING
-        v_units = voltage / pr.VOLT_PER_VOLTAGE_UNIT
+        v_units = voltage / VOLTAGE_UNIT_V
         if not self.get(Addr.MIN_VOLTAGE_LIMIT) <= v_units <= self.get(Addr.MAX_VOLTAGE_LIMIT):
             status |= HardwareError.INPUT_VOLTAGE
         if self.saturated_s > OVERLOAD_AFTER_S:
@@ -258,12 +265,12 @@ class EmulatedServo:
             self._set(Addr.MODEL_NUMBER, int(forced[FaultKind.WRONG_MODEL]))
         ticks = int(round(self.position_ticks))
         self._set(Addr.PRESENT_POSITION, ticks)
-        self._set(Addr.PRESENT_CURRENT, int(round(self.current_a / pr.AMPERE_PER_CURRENT_UNIT)))
+        self._set(Addr.PRESENT_CURRENT, int(round(self.current_a / CURRENT_UNIT_A)))
         self._set(Addr.PRESENT_VELOCITY, int(round(self.velocity_rad_s / RAD_S_PER_VELOCITY_UNIT)))
         moving = abs(self.get(Addr.GOAL_POSITION, signed=True) - ticks) > 20 and self.torque_on
         self._set(Addr.MOVING, int(moving))
         voltage = forced.get(FaultKind.VOLTAGE, self.supply_v)
-        self._set(Addr.PRESENT_INPUT_VOLTAGE, int(round(voltage / pr.VOLT_PER_VOLTAGE_UNIT)))
+        self._set(Addr.PRESENT_INPUT_VOLTAGE, int(round(voltage / VOLTAGE_UNIT_V)))
         temperature = forced.get(FaultKind.OVERHEAT, self.temperature_c)
         self._set(Addr.PRESENT_TEMPERATURE, max(0, min(255, round(temperature))))
 
@@ -271,5 +278,5 @@ class EmulatedServo:
         return ServoSnapshot(
             self.dxl_id, self.get(Addr.PRESENT_POSITION, signed=True), self.get(Addr.GOAL_POSITION, signed=True),
             self.torque_on, self.table[Addr.HARDWARE_ERROR_STATUS], float(self.get(Addr.PRESENT_TEMPERATURE)),
-            self.get(Addr.PRESENT_INPUT_VOLTAGE) * pr.VOLT_PER_VOLTAGE_UNIT, self.table[Addr.BUS_WATCHDOG] == 0xFF,
+            self.get(Addr.PRESENT_INPUT_VOLTAGE) * VOLTAGE_UNIT_V, self.table[Addr.BUS_WATCHDOG] == 0xFF,
         )
