@@ -98,10 +98,10 @@ class GaitParams:
         problems = pattern_problems(self.pattern, self.duty_factor, self.phase_offsets)
         if problems:
             raise ValueError("; ".join(f"{key}: {problem}" for key, problem in problems))
-        if self.pattern == "custom":
-            GaitPattern(float(self.duty_factor), tuple(float(o) for o in self.phase_offsets))
-        elif self.duty_factor is not None:
-            GaitPattern(float(self.duty_factor), GAIT_PATTERNS[self.pattern].phase_offsets)
+        duty, offsets = self.duty_factor, self.phase_offsets
+        if duty is not None:  # the values (custom: both are given, the rule above holds)
+            named = GAIT_PATTERNS.get(self.pattern)
+            GaitPattern(float(duty), named.phase_offsets if named else tuple(float(o) for o in offsets or ()))
         for name in ("stride_frequency_hz", "max_stride_length_m", "max_accel_mps2", "max_yaw_accel_rad_s2",
                      "step_height_rate_mps"):
             if not getattr(self, name) > 0:
