@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "servo-bench": ".servo:servo_bench",
     "readme": ".readme:readme",
     "converge": ".converge:converge",
+    "view": ".view:view",
 }
 
 #: One line per command for ``weaver --help`` (<= 60 characters, so it fits an 80-column terminal
@@ -48,6 +49,7 @@ SHORT_HELP: dict[str, str] = {
     "readme": "Regenerate the README's reproduction table from records.",
     "servo-bench": "One servo on the bench: torque-speed, friction, heating.",
     "converge": "Metrics vs physics rate, solver iterations, ERP/CFM.",
+    "view": "Replay a results folder in 3D in the browser (HTML).",
 }
 
 
