@@ -17,6 +17,7 @@ import base64
 import json
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -89,7 +90,9 @@ def read_series(path: Path) -> dict[str, np.ndarray]:
         raise ViewerInputError(f"not a weaver series: no column {', '.join(missing[:3])}{more}", file=str(path))
     names = [*required, *(c for c in OPTIONAL_COLUMNS if c in header)]
     try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index(c) for c in names], ndmin=2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "input contained no data": reported below
+            data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[header.index(c) for c in names], ndmin=2)
     except (ValueError, IndexError) as exc:
         raise ViewerInputError(f"bad row (a damaged or cut file?): {exc}", file=str(path)) from None
     if data.shape[0] == 0:
@@ -156,6 +159,8 @@ def terrain_grid(scenario, path_xy: np.ndarray) -> dict:
     terrain = make_terrain(scenario.terrain, random_streams(scenario.seed)["terrain"], start=scenario.start)
     x0, x1, y0, y1 = _xy_bounds(terrain, path_xy)
     cell = max(MIN_CELL_M, math.sqrt((x1 - x0) * (y1 - y0) / MAX_TERRAIN_VERTICES))
+    while (int(math.ceil((x1 - x0) / cell)) + 1) * (int(math.ceil((y1 - y0) / cell)) + 1) > MAX_TERRAIN_VERTICES:
+        cell *= 1.01  # the rounding up of the counts above
     nx, ny = int(math.ceil((x1 - x0) / cell)) + 1, int(math.ceil((y1 - y0) / cell)) + 1
     xx, yy = np.meshgrid(x0 + cell * np.arange(nx), y0 + cell * np.arange(ny))
     heights = np.asarray(terrain.height_at(xx, yy), dtype=float)
