@@ -11,6 +11,7 @@ setup(
     python_requires=">=3.10",
     packages=find_packages(include=["weaver_sandbox", "weaver_sandbox.*"]),
     include_package_data=True,
+    package_data={"weaver_sandbox.viz": ["viewer_assets/*"]},  # the page template and script of weaver view
     install_requires=[
         "numpy>=1.24",
         "scipy>=1.10",
@@ -29,6 +30,9 @@ setup(
                  "mypy>=1.10"],
         "dask": ["dask[distributed]>=2024.1"],
         "video": ["imageio>=2.30", "imageio-ffmpeg>=0.4"],  # MP4 output of weaver run --video (GIF needs none)
+        # weaver view: meshcat's bundled three.js viewer inlined into the page; playwright drives the system
+        # Chromium in the page's tests (tests/test_viewer.py)
+        "view": ["meshcat>=0.3.2", "playwright>=1.40"],
     },
     entry_points={
         "console_scripts": ["weaver = weaver_sandbox.entry:main"],

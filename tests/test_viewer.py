@@ -9,7 +9,9 @@ pose (not the rounded numbers in the page), and takes a screenshot.
 from __future__ import annotations
 
 import base64
+import importlib.util
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -156,12 +158,17 @@ def test_a_bad_folder_is_one_line_naming_the_file_exit_2(run_folder, tmp_path, d
 
 
 def _browser():
-    """Playwright's sync API and the system Chromium, or a skip saying which is missing."""
-    if not Path(CHROMIUM).is_file():
-        pytest.skip(f"no {CHROMIUM} (apt-get install -y chromium; .ci/run installs it)")
-    sync = pytest.importorskip("playwright.sync_api", reason="needs playwright (pip install -e '.[view]')")
-    pytest.importorskip("meshcat", reason="needs meshcat (pip install -e '.[view]')")
-    return sync.sync_playwright
+    """Playwright's sync API with the system Chromium there, else a skip saying what is missing (a failure in
+    CI, whose .ci/run installs both: the browser test must not be skipped there)."""
+    missing = [] if Path(CHROMIUM).is_file() else [f"{CHROMIUM} (apt-get install -y chromium)"]
+    for module in ("playwright", "meshcat"):
+        if importlib.util.find_spec(module) is None:
+            missing.append(f"{module} (pip install -e '.[view]')")
+    if missing:
+        (pytest.fail if os.environ.get("CI") == "true" else pytest.skip)(f"needs {', '.join(missing)}")
+    from playwright.sync_api import sync_playwright
+
+    return sync_playwright
 
 
 def fk_errors(poses: dict, columns: dict[str, np.ndarray], replay: vw.Replay) -> tuple[float, float]:
