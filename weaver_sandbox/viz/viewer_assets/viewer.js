@@ -135,6 +135,24 @@
     return new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({ vertexColors: true }));
   }
   viewer.set_object(["weaver", "terrain"], buildTerrain(DATA.terrain));
+  function buildFloor() {  // the flat floor beyond the grid (z0 = 0 for every built-in type), just below it;
+    // lit per pixel (Phong): a Lambert material lights per vertex, and these vertices are 30 m away
+    const canvas = document.createElement("canvas");
+    canvas.width = canvas.height = 2;
+    const ctx = canvas.getContext("2d");
+    [["#7c8b60", 0, 0], ["#8a9a6b", 1, 0], ["#8a9a6b", 0, 1], ["#7c8b60", 1, 1]].forEach(([c, x, y]) => {
+      ctx.fillStyle = c;
+      ctx.fillRect(x, y, 1, 1);
+    });
+    const texture = new THREE.CanvasTexture(canvas);
+    texture.magFilter = THREE.NearestFilter;
+    texture.wrapS = texture.wrapT = THREE.RepeatWrapping;
+    texture.repeat.set(30, 30);  // 60 m: one texture tile per metre, 0.5 m squares like the grid's checker
+    const floor = new THREE.Mesh(new THREE.PlaneGeometry(60, 60), new THREE.MeshPhongMaterial({ map: texture, shininess: 0, specular: 0x000000 }));
+    floor.position.set(Math.round(DATA.pos[0][0]), Math.round(DATA.pos[0][1]), -0.003);
+    return floor;
+  }
+  viewer.set_object(["weaver", "floor"], buildFloor());
 
   // ---- body path: all of it faint, the part walked so far strong; contact marks under the feet ----
   function pathLine(color, opacity) {
@@ -181,7 +199,7 @@
 
   // ---- camera: behind and beside the start, following the body in x and y ----
   const three = (p) => new THREE.Vector3(p[0], p[2], -p[1]);  // world frame 0 -> three.js world
-  viewer.camera.position.copy(three([DATA.pos[0][0] - 0.9, DATA.pos[0][1] - 1.3, DATA.pos[0][2] + 0.75]));
+  viewer.camera.position.copy(three([DATA.pos[0][0] - 0.55, DATA.pos[0][1] - 0.95, DATA.pos[0][2] + 0.5]));
   viewer.controls.target.copy(three(DATA.pos[0]));
   function follow(i) {
     const d = three(DATA.pos[i]).sub(viewer.controls.target);
@@ -235,7 +253,8 @@
     plot.lines.forEach(([name, color, values], k) => {
       const pts = values.map((v, i) => (v === null ? null : `${xOf(DATA.t[i]).toFixed(1)},${yOf(v).toFixed(1)}`));
       el("polyline", { points: pts.filter((s) => s).join(" "), fill: "none", stroke: color, "stroke-width": 1.2 }, svg);
-      text(svg, M.l + 4 + 40 * k, M.t + 10, name).setAttribute("fill", color);
+      const label = text(svg, W - M.r - 4 - 40 * (plot.lines.length - 1 - k), M.t + 10, name, "end");
+      label.setAttribute("fill", color);
     });
   }
   function gaitPlot() {  // one row per leg, a bar where its foot is on the ground
