@@ -128,6 +128,9 @@ def test_the_command_writes_the_page_into_the_folder_and_its_marker(run_folder, 
     again = CliRunner().invoke(main, ["view", str(folder)])
     assert again.exit_code == 2 and "exists" in again.output and len(again.output.strip().splitlines()) == 1
     assert CliRunner().invoke(main, ["view", str(folder), "--overwrite"]).exit_code == 0
+    rerun = CliRunner().invoke(main, ["run", "flat", "--duration", "0.3", "--no-plots", "--out", str(folder),
+                                      "--overwrite"])
+    assert rerun.exit_code == 0, rerun.output  # the folder holds only what weaver wrote, the page included
 
 
 @pytest.mark.parametrize(("damage", "expected"), [
