@@ -20,6 +20,7 @@ setup(
     package_data={"weaver_sandbox": ["py.typed"], "weaver_sandbox.hardware": ["weaver.yaml"],
                   **{f"weaver_sandbox.assets.{folder}": [pattern] for folder, pattern in DATA_FOLDERS.items()}},
     include_package_data=True,
+    package_data={"weaver_sandbox.viz": ["viewer_assets/*"]},  # the page template and script of weaver view
     install_requires=[
         "numpy>=1.24",
         "scipy>=1.10",
@@ -38,6 +39,9 @@ setup(
                  "mypy>=1.10"],
         "dask": ["dask[distributed]>=2024.1"],
         "video": ["imageio>=2.30", "imageio-ffmpeg>=0.4"],  # MP4 output of weaver run --video (GIF needs none)
+        # weaver view: meshcat's bundled three.js viewer inlined into the page; playwright drives the system
+        # Chromium in the page's tests (tests/viz/test_viewer.py)
+        "view": ["meshcat>=0.3.2", "playwright>=1.40"],
     },
     entry_points={
         "console_scripts": ["weaver = weaver_sandbox.entry:main"],

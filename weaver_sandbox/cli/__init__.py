@@ -41,6 +41,7 @@ COMMANDS: dict[str, Command] = {
     "servo-bench": Command(".servo:servo_bench", "One servo on the bench: torque-speed, friction, heating."),
     "readme": Command(".readme:readme", "Regenerate the README's reproduction table from records."),
     "converge": Command(".converge:converge", "Metrics vs physics rate, solver iterations, ERP/CFM."),
+    "view": Command(".view:view", "Replay a results folder in 3D in the browser (HTML)."),
 }
 
 
