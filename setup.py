@@ -17,10 +17,11 @@ setup(
     # weaver_sandbox.assets.data_dir), so a wheel runs `weaver run flat` from any folder.
     packages=[*find_packages(include=["weaver_sandbox", "weaver_sandbox.*"]), *DATA_PACKAGES],
     package_dir={f"weaver_sandbox.assets.{folder}": folder for folder in DATA_FOLDERS},
+    # viewer_assets: the page template and script of weaver view
     package_data={"weaver_sandbox": ["py.typed"], "weaver_sandbox.hardware": ["weaver.yaml"],
+                  "weaver_sandbox.viz": ["viewer_assets/*"],
                   **{f"weaver_sandbox.assets.{folder}": [pattern] for folder, pattern in DATA_FOLDERS.items()}},
     include_package_data=True,
-    package_data={"weaver_sandbox.viz": ["viewer_assets/*"]},  # the page template and script of weaver view
     install_requires=[
         "numpy>=1.24",
         "scipy>=1.10",

@@ -44,6 +44,9 @@ def test_the_wheel_carries_the_data_files(wheel):
         expected = {f"weaver_sandbox/assets/{folder}/{p.name}" for p in (REPO_ROOT / folder).glob(f"*{suffix}")}
         assert expected and expected <= names, sorted(expected - names)
     assert {"weaver_sandbox/hardware/weaver.yaml", "weaver_sandbox/py.typed"} <= names
+    viewer = REPO_ROOT / "weaver_sandbox" / "viz" / "viewer_assets"
+    assets = {f"weaver_sandbox/viz/viewer_assets/{p.name}" for p in viewer.iterdir()}
+    assert assets and assets <= names, sorted(assets - names)
 
 
 def test_weaver_run_flat_from_another_folder_after_a_wheel_install(wheel, tmp_path):
