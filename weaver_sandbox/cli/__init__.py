@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import importlib
 import sys
+from collections.abc import Sequence
+from typing import Any
 
 import click
 
@@ -65,14 +67,15 @@ class LazyGroup(click.Group):
         module = importlib.import_module(module_name, __name__)
         return getattr(module, attr)
 
-    def main(self, *args, standalone_mode: bool = True, **kwargs):
+    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
+             complete_var: str | None = None, standalone_mode: bool = True, **kwargs: Any) -> Any:
         """click's ``main``; a Ctrl-C that lands between the guarded steps (parsing, loading and running
         the command, each under :func:`~weaver_sandbox.cli.common.interrupt_exit_status`) is one line
         and exit 130 too, instead of click's "Aborted!" and exit 1."""
         if not standalone_mode:
-            return super().main(*args, standalone_mode=False, **kwargs)
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **kwargs)
         try:
-            status = super().main(*args, standalone_mode=False, **kwargs)
+            status = super().main(args, prog_name, complete_var, standalone_mode=False, **kwargs)
         except click.exceptions.Abort as exc:
             if not isinstance(exc.__cause__, KeyboardInterrupt):
                 click.echo("Aborted!", err=True)
@@ -107,10 +110,14 @@ class LazyGroup(click.Group):
         with interrupt_exit_status():
             return super().make_context(*args, **kwargs)
 
+    def _short_help(self, ctx: click.Context, name: str) -> str:
+        """The command's own short help (imports its module); empty for an unknown name."""
+        command = self.get_command(ctx, name)
+        return "" if command is None else command.get_short_help_str(60)
+
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         """The command list from :data:`SHORT_HELP`, without importing every command module."""
-        rows = [(name, SHORT_HELP.get(name) or self.get_command(ctx, name).get_short_help_str(60))
-                for name in self.list_commands(ctx)]
+        rows = [(name, SHORT_HELP.get(name) or self._short_help(ctx, name)) for name in self.list_commands(ctx)]
         with formatter.section("Commands"):
             formatter.write_dl(rows)
 

@@ -74,7 +74,7 @@ overwrite_option = click.option("--overwrite", is_flag=True, help=OVERWRITE_HELP
 def note_kept(exc: BaseException, text: str) -> None:
     """Say, in the one line an interrupted command ends with, what it kept (the innermost note wins)."""
     if not getattr(exc, "kept", None):
-        exc.kept = text
+        setattr(exc, "kept", text)  # noqa: B010 -- an ad-hoc attribute of any exception, read with getattr
 
 
 @contextlib.contextmanager

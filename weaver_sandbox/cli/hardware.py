@@ -14,7 +14,8 @@ import math
 import signal
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, TypedDict
 
 import click
 
@@ -37,6 +38,13 @@ from weaver_sandbox.cli.hardware_options import (
 
 if TYPE_CHECKING:
     from weaver_sandbox.hardware.signals import StopSignals
+
+
+class _Timing(TypedDict, total=False):
+    """The time base a :class:`~weaver_sandbox.hardware.robot.DynamixelRobot` runs on, if not the wall clock."""
+
+    clock: Callable[[], float]
+    sleep: Callable[[float], None]
 
 @click.group("hardware")
 def hardware() -> None:
@@ -83,7 +91,7 @@ def _drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | No
     flag = StopSignals(lambda m: click.echo(m, err=True))
     with flag.installed():
         try:
-            timing = {}
+            timing: _Timing = {}
             if sim_clock is not None:  # a physics-backed bus: run on its simulated time
                 from weaver_sandbox.hardware.emulator.link import LinkClock
 

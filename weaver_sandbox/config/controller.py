@@ -10,7 +10,7 @@ may import files (:func:`weaver_sandbox.config.trust.deferred`): validation alon
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 from pydantic_core import InitErrorDetails
@@ -20,6 +20,9 @@ from weaver_sandbox.config.sections import finite_tree
 from weaver_sandbox.config.trust import deferred, is_file_plugin
 from weaver_sandbox.core.params import StrictModel
 from weaver_sandbox.core.plugins import quoted
+
+if TYPE_CHECKING:
+    from weaver_sandbox.core.controllers.protocol import ControllerClass
 
 
 def _error(loc: tuple[str, ...], value: Any, message: str) -> InitErrorDetails:
@@ -49,7 +52,7 @@ def _param_errors(params_cls: type, given: Mapping[str, Any], field: str, owner:
     return errors
 
 
-def _plugin(name: str, kind: str, field: str) -> tuple[type | None, list[InitErrorDetails]]:
+def _plugin(name: str, kind: str, field: str) -> tuple[ControllerClass | None, list[InitErrorDetails]]:
     """(plug-in class, errors at ``field``) for the controller plug-in ``name`` of ``kind``."""
     from weaver_sandbox.core.controllers import registry
 
@@ -92,7 +95,8 @@ class ControllerSelection(StrictModel):
 
     @model_validator(mode="after")
     def _plugins_accept_params(self, info: ValidationInfo) -> ControllerSelection:
-        leg_cls, errors = None, []
+        leg_cls: ControllerClass | None = None
+        errors: list[InitErrorDetails] = []
         if not (deferred(info) and is_file_plugin("controller", self.leg)):
             leg_cls, errors = _plugin(self.leg, "leg", "leg")
         if leg_cls is not None:

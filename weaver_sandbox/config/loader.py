@@ -102,7 +102,9 @@ def _check_bounds(text: str) -> None:
     raises ``yaml.YAMLError`` before anything is constructed."""
     if len(text) > MAX_TEXT_CHARS:
         raise yaml.YAMLError(f"file too large ({len(text)} characters; at most {MAX_TEXT_CHARS})")
-    stack, sizes, total = [], {}, 0
+    stack: list[list] = []  # [anchor, nodes so far] of each open collection
+    sizes: dict[str, int] = {}  # anchor -> nodes its node expands to
+    total = 0
     for event in yaml.parse(text, Loader=_UniqueKeyLoader):  # noqa: S506 -- events only, nothing built
         if isinstance(event, yaml.CollectionStartEvent):
             stack.append([event.anchor, 1])

@@ -176,7 +176,8 @@ def _new_section(name: str) -> dict:
     """A new top-level section for an override; the terrain section gets its default ``type``."""
     field = Scenario.model_fields.get(name)
     default = field.get_default(call_default_factory=True) if field is not None else None
-    return {"type": default.type} if isinstance(getattr(default, "type", None), str) else {}
+    kind = getattr(default, "type", None)
+    return {"type": kind} if isinstance(kind, str) else {}
 
 
 def load_scenario(path_or_name: str | Path, overrides: Sequence[str] = (), *, import_files: bool = True,

@@ -34,15 +34,16 @@ from weaver_sandbox.core.plugins import (
 PLUGIN_KEYS = (("controller", "leg"), ("terrain", "type"), ("operator", "name"))
 
 
-def registry_of(section: str) -> PluginRegistry:
+def registry_of(section: str) -> PluginRegistry[Any]:
     """The plug-in registry of a scenario section that names a plug-in."""
     if section == "controller":
-        from weaver_sandbox.core.controllers.registry import REGISTRY
-    elif section == "terrain":
-        from weaver_sandbox.sim.terrain.registry import REGISTRY
-    else:
-        from weaver_sandbox.core.operators import REGISTRY
-    return REGISTRY
+        from weaver_sandbox.core.controllers.registry import REGISTRY as controllers
+        return controllers
+    if section == "terrain":
+        from weaver_sandbox.sim.terrain.registry import REGISTRY as terrains
+        return terrains
+    from weaver_sandbox.core.operators import REGISTRY as operators
+    return operators
 
 
 def is_file_plugin(section: str, name: str) -> bool:
@@ -83,7 +84,9 @@ def place_plugins(data: dict, *, file_roots: Sequence[Path], applied: Mapping[st
     problems = []
     for section, key in PLUGIN_KEYS:
         sel = data.get(section)
-        value = sel.get(key) if isinstance(sel, dict) else None
+        if not isinstance(sel, dict):
+            continue
+        value = sel.get(key)
         if not isinstance(value, str):
             continue
         overridden = section in applied or f"{section}.{key}" in applied

@@ -80,7 +80,7 @@ class Inertial:
 def combine(parts: list[Inertial]) -> Inertial:
     """One rigid body from parts (parallel-axis theorem); massless parts add pure rotational inertia."""
     mass = sum(p.mass_kg for p in parts)
-    com = sum(p.mass_kg * p.com_m for p in parts) / mass
+    com = sum((p.mass_kg * p.com_m for p in parts), start=np.zeros(3)) / mass
     inertia = np.zeros((3, 3))
     for p in parts:
         r = p.com_m - com

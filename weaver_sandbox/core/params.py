@@ -185,7 +185,8 @@ def _problem(key: str, value: Any, annotation: Any, error: ValidationError) -> s
 def check_declared(params: Any) -> None:
     """Check every field of a Params dataclass instance against its declaration (call it from
     ``__post_init__``, so a Params built directly is checked too); ValueError naming the first bad key."""
-    for key, (adapter, annotation) in _adapters(type(params)).items():
+    params_cls: type = type(params)
+    for key, (adapter, annotation) in _adapters(params_cls).items():
         value = getattr(params, key)
         try:
             adapter.validate_python(value)

@@ -27,7 +27,7 @@ import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Generic, TypeVar, cast
 
 from weaver_sandbox.core.errors import MAX_CAUSE_CHARS, InputError, one_line
 
@@ -147,8 +147,14 @@ def import_target(target: str, base_dir: str | Path | None = None, what: str = "
     return obj
 
 
-class PluginRegistry:
-    """Names -> targets of one kind of plug-in; ``check(cls, shown)`` validates a loaded class."""
+#: What :meth:`PluginRegistry.load` returns: a Protocol describing the plug-in class object (its class
+#: attributes and constructor), e.g. :class:`weaver_sandbox.core.controllers.protocol.ControllerClass`.
+C = TypeVar("C")
+
+
+class PluginRegistry(Generic[C]):
+    """Names -> targets of one kind of plug-in; ``check(cls, shown)`` validates a loaded class, which is
+    then taken to be a ``C`` (the check is what makes it one: it raises InputError otherwise)."""
 
     def __init__(self, what: str, group: str, builtins: Mapping[str, str],
                  check: Callable[[type, str], None] | None = None) -> None:
@@ -202,7 +208,7 @@ class PluginRegistry:
         known = self.registered()
         return name_or_target in known or name_or_target in known.values()
 
-    def load(self, name_or_target: str, base_dir: str | Path | None = None) -> type:
+    def load(self, name_or_target: str, base_dir: str | Path | None = None) -> C:
         """The plug-in class for a registered name, an entry point or a direct target; InputError if the
         target names anything but a class that passes the registry's check."""
         target = self.target(name_or_target)
@@ -216,4 +222,4 @@ class PluginRegistry:
                              "not a class")
         if self._check is not None:
             self._check(cls, name_or_target)
-        return cls
+        return cast(C, cls)  # the check above verified the attributes C declares

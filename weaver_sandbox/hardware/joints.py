@@ -80,7 +80,7 @@ def decode_block(joints: JointMap, block: dict[int, bytes], t_s: float) -> tuple
 
     def field_(addr: Addr, signed: bool = False) -> np.ndarray:
         size, k = dict(TICK_LAYOUT)[addr], off[addr]
-        value = sum(raw[:, k + b] << (8 * b) for b in range(size))
+        value = sum((raw[:, k + b] << (8 * b) for b in range(1, size)), start=raw[:, k])
         return (pr.to_signed(value, 8 * size) if signed else value).reshape(6, 5)
 
     q = joints.to_rad(field_(Addr.PRESENT_POSITION, True))

@@ -116,7 +116,7 @@ def le_bytes(value: int, size: int) -> bytes:
     return (int(value) & ((1 << (8 * size)) - 1)).to_bytes(size, "little")
 
 
-def le_int(data: bytes, signed: bool = False) -> int:
+def le_int(data: bytes | bytearray, signed: bool = False) -> int:
     """Little-endian bytes to an integer."""
     return int.from_bytes(bytes(data), "little", signed=signed)
 
@@ -211,7 +211,7 @@ class PacketParser:
     def feed(self, data: bytes) -> list[Packet]:
         """Append ``data``; return every packet completed by it, in order."""
         self._buf += data
-        packets = []
+        packets: list[Packet] = []
         while True:
             packet = self._next()
             if packet is None:

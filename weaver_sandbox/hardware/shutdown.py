@@ -53,9 +53,10 @@ def torque_off(bus: Bus, joints: JointMap, reopen: Callable[[], Bus | None]) -> 
     if bus.lost is not None:
         reason = f"port lost: {bus.lost}"
         bus.close()
-        bus = reopen()
-        if bus is None:
+        reopened = reopen()
+        if reopened is None:
             return TorqueOffReport([], ids, reason + "; reopening failed"), None
+        bus = reopened
     confirmed: list[int] = []
     reason = ""
     try:

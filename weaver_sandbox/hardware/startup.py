@@ -55,7 +55,7 @@ class ServoProbe:
             return "no valid reply to READ of its state"
         if self.hardware_error:
             return "hardware error: " + ", ".join(pr.decode_hardware_error(self.hardware_error))
-        if self.limits is not None:
+        if self.limits is not None and self.temperature_c is not None and self.voltage_v is not None:
             stops = [f.message.split(": ", 1)[1] for f in servo_findings(
                 self.joint, 0, self.temperature_c, self.voltage_v, self.limits) if f.severity == "stop"]
             if stops:

@@ -19,6 +19,7 @@ import tempfile
 from collections.abc import Iterator, Mapping
 
 import numpy as np
+import numpy.typing as npt
 
 #: Rows kept in memory per key before they are appended to the spool (256 ticks: ~0.45 MB for the
 #: runner's 21 keys, 6.7 s of simulated time at the default 38 Hz control rate).
@@ -41,7 +42,7 @@ class SeriesStream:
     """
 
     def __init__(self, shapes: Mapping[str, tuple[int, ...]], dtypes: Mapping[str, type], capacity: int, *,
-                 chunk_ticks: int = CHUNK_TICKS, spool_dir: str | os.PathLike | None = None) -> None:
+                 chunk_ticks: int = CHUNK_TICKS, spool_dir: str | os.PathLike[str] | None = None) -> None:
         if chunk_ticks < 1 or capacity < 0:
             raise ValueError(f"chunk_ticks must be >= 1 and capacity >= 0 (got {chunk_ticks}, {capacity})")
         self.shapes = {k: tuple(s) for k, s in shapes.items()}
@@ -126,6 +127,6 @@ def _csv_text(rows) -> bytes:
     return buf.getvalue().encode("utf-8")
 
 
-def spool_bytes_per_tick(shapes: Mapping[str, tuple[int, ...]], dtypes: Mapping[str, type]) -> int:
+def spool_bytes_per_tick(shapes: Mapping[str, tuple[int, ...]], dtypes: Mapping[str, npt.DTypeLike]) -> int:
     """Bytes one tick adds to the spool (disk, not memory)."""
     return sum(np.dtype(dtypes[k]).itemsize * int(np.prod(s)) for k, s in shapes.items())

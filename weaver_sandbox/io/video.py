@@ -22,12 +22,16 @@ from __future__ import annotations
 import contextlib
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from weaver_sandbox.core import paper
 from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.io.outfile import file_problem, short
+
+if TYPE_CHECKING:
+    from imageio.core.format import Format
 
 #: Smallest and largest frame side, pixels.
 MIN_SIDE_PX = 16
@@ -137,7 +141,7 @@ class VideoRecorder:
         self.distance_m, self.yaw_deg, self.pitch_deg, self.fov_deg = distance_m, yaw_deg, pitch_deg, fov_deg
         self.frames: list = []  # GIF: PIL images (palette)
         self.n_frames = 0
-        self._writer = None  # MP4: imageio writer
+        self._writer: Format.Writer | None = None  # MP4: imageio writer
         self._tmp: Path | None = None
         self._dt_s: float | None = None
 
@@ -184,7 +188,7 @@ class VideoRecorder:
             return float(self.fps)
         return 1.0 / (self._dt_s * self.every) if self._dt_s else 10.0
 
-    def _mp4_writer(self):
+    def _mp4_writer(self) -> Format.Writer:
         if self._writer is None:
             import imageio.v2 as imageio
 
@@ -214,6 +218,7 @@ class VideoRecorder:
                 raise
             self.frames = []
         else:
+            assert self._writer is not None and self._tmp is not None  # frames were grabbed: the writer is open
             self._writer.close()
             self._writer = None
             tmp, self._tmp = self._tmp, None

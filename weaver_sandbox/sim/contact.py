@@ -89,7 +89,8 @@ class FootFriction(Protocol):
 
     def reset(self) -> None: ...
 
-    def update(self, in_contact: np.ndarray, slip_speed_mps: np.ndarray, feet_xy_m: np.ndarray) -> np.ndarray: ...
+    def update(self, in_contact: np.ndarray, slip_speed_mps: np.ndarray,
+               feet_xy_m: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray: ...
 
 
 class StickSlipFriction:
@@ -108,7 +109,8 @@ class StickSlipFriction:
     def reset(self) -> None:
         self.sliding[:] = False
 
-    def update(self, in_contact: np.ndarray, slip_speed_mps: np.ndarray, feet_xy_m: np.ndarray) -> np.ndarray:
+    def update(self, in_contact: np.ndarray, slip_speed_mps: np.ndarray,
+               feet_xy_m: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
         h = self.hysteresis
         for k in range(len(self.sliding)):
             if not in_contact[k]:
@@ -137,7 +139,8 @@ class FixedFriction:
     def reset(self) -> None:
         self._state.reset()
 
-    def update(self, in_contact: np.ndarray, slip_speed_mps: np.ndarray, feet_xy_m: np.ndarray) -> np.ndarray:
+    def update(self, in_contact: np.ndarray, slip_speed_mps: np.ndarray,
+               feet_xy_m: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
         return self._state.update(in_contact, slip_speed_mps, feet_xy_m)
 
 

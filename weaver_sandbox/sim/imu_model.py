@@ -130,7 +130,7 @@ class ImuModel:
         values = np.array([roll, pitch, *rate], dtype=float)
         values[:2] += self.bias_rad
         values[2:] += self.rate_bias_rad_s
-        if self._noisy:
+        if self._noisy and self.rng is not None:  # __init__ refuses noise without an rng
             noise = self.rng.standard_normal((n_draws, 5))[-1]
             values += noise * self._noise_scale
         rate_out = values[2:].copy()

@@ -240,7 +240,7 @@ class ServoBank:
     def present_current_a(self) -> np.ndarray:
         """Present Current (N,), A: signed winding current + noise, quantised to 3.36 mA (new array)."""
         units = self._current / CURRENT_UNIT_A
-        if self.current_noise_a > 0.0:
+        if self.current_noise_a > 0.0 and self.rng is not None:  # check_options refuses noise without one
             units += self.rng.standard_normal(self.n) * (self.current_noise_a / CURRENT_UNIT_A)
         np.rint(units, out=units)
         np.clip(units, -32768, 32767, out=units)

@@ -19,7 +19,7 @@ from weaver_sandbox.sim.servo_validate import per_servo
 TICKS_PER_RAD = units.TICKS_PER_RAD
 GAIN_MAX = units.GAIN_MAX
 #: The clip ufunc itself (``np.clip`` adds a Python wrapper around it).
-clip = np._core.umath.clip
+clip = np._core.umath.clip  # type: ignore[attr-defined]  # numpy's stubs omit the private np._core
 
 
 @dataclass(frozen=True)

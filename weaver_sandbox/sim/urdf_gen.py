@@ -41,7 +41,7 @@ def rpy_from_matrix(r) -> tuple[float, float, float]:
 # --- URDF text ----------------------------------------------------------------------------------
 
 
-def _num(v: float) -> str:
+def _num(v: float | np.floating) -> str:
     v = float(v)
     return "0" if abs(v) < 1e-12 else f"{v:.12g}"
 

@@ -391,7 +391,7 @@ class SimRobot:
         """Disconnect this object's physics client (idempotent)."""
         if getattr(self, "client", None) is not None:
             self.client.disconnect()
-            self.client = None
+            del self.client  # closed: no client left (getattr above makes close idempotent)
 
     def __enter__(self) -> SimRobot:
         return self

@@ -25,7 +25,8 @@ from weaver_sandbox.core.robot import JOINT_NAMES, WEAVER, WeaverParams
 Series = Mapping[str, np.ndarray]
 Groups = Mapping[str, Sequence[Series]]
 
-_COLORS = matplotlib.colormaps["tab10"].colors
+#: The ten colours (RGB, 0..1) of the tab10 colormap.
+_COLORS = tuple(matplotlib.colors.to_rgb(c) for c in matplotlib.color_sequences["tab10"])
 _SEGMENT_SHADES = ("#f2f2f2", "#e0e0e0")
 
 
@@ -370,7 +371,8 @@ def plot_metric_comparison(summaries: Mapping[str, Sequence[Mapping]], path, *,
     axes = np.atleast_1d(fig.subplots(1, len(metrics), squeeze=False)[0])
     x = np.arange(len(names))
     for ax, metric in zip(axes, metrics, strict=True):
-        ticks, labelled = [], set()
+        ticks: list[str] = []
+        labelled: set[str] = set()
         for k, name in enumerate(names):
             vals, n_inf = _values(summaries[name], metric)
             n = len(summaries[name])

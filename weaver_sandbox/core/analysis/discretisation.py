@@ -36,7 +36,7 @@ def rk4_matrices(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarray,
     terms = [eye]
     for j in range(1, 5):
         terms.append(terms[-1] @ ha / j)  # (hA)^j / j!
-    phi = sum(terms)
+    phi = sum(terms[1:], start=terms[0])
     # sum_{j=0..3} (hA)^j / (j+1)! = sum_{j=0..3} terms[j] / (j+1)
     gamma = dt_s * sum(terms[j] / (j + 1) for j in range(4)) @ np.asarray(b, dtype=float)
     return phi, gamma

@@ -222,8 +222,8 @@ class AdaptiveImpedanceLegController:
         self.inner.model = p.model(self.c_n_per_m)  # used from the next tick on
         return out
 
-    def telemetry(self) -> dict:
-        out = dict(self.inner.telemetry())
+    def telemetry(self) -> dict[str, np.ndarray | float]:
+        out: dict[str, np.ndarray | float] = dict(self.inner.telemetry())
         out.update({"c_virt_n_per_m": self.c_n_per_m, "ra_sched_m": self.terrain.ra_m,
                     "incline_sched_rad": self.terrain.inclination_rad, "soft_mode": float(self.mode == SOFT),
                     "schedule_switches": float(self.n_switches)})

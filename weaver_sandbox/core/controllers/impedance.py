@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, Final, Literal
 
 import numpy as np
 from annotated_types import Ge, Gt, Interval
@@ -37,7 +37,9 @@ from weaver_sandbox.core.params import Param, check_declared
 from weaver_sandbox.core.robot import N_LEGS, WeaverParams
 
 #: Named gravity compensations (why the default: D-020).
-CONSTANT_PRESTRESS, STATIC_SHARE, NO_COMPENSATION = "constant_prestress", "static_share", "none"
+CONSTANT_PRESTRESS: Final = "constant_prestress"
+STATIC_SHARE: Final = "static_share"
+NO_COMPENSATION: Final = "none"
 GRAVITY_COMPENSATIONS = (CONSTANT_PRESTRESS, STATIC_SHARE, NO_COMPENSATION)
 GravityCompensation = Literal["constant_prestress", "static_share", "none"]
 #: Relative tolerance within which given omega0/D count as the ones m and b imply.
@@ -81,12 +83,12 @@ class ImpedanceParams:
 
         Given m and b, omega0 and D must be left at their defaults (the paper's) or equal what m and b
         imply (as in a Params rebuilt from its own fields)."""
-        mb = (self.m_virt_kg, self.b_virt_n_s_per_m)
-        if all(v is None for v in mb):
+        m, b = self.m_virt_kg, self.b_virt_n_s_per_m
+        if m is None and b is None:
             return
-        if any(v is None for v in mb):
+        if m is None or b is None:
             raise ValueError("give both m_virt_kg and b_virt_n_s_per_m (or neither)")
-        implied = ImpedanceModel.from_mbc(self.m_virt_kg, self.b_virt_n_s_per_m, self.c_virt_n_per_m)
+        implied = ImpedanceModel.from_mbc(m, b, self.c_virt_n_per_m)
         pairs = ((self.omega0_rad_s, IMPEDANCE_OMEGA0_RAD_S, implied.omega0_virtual_rad_s),
                  (self.damping_ratio, IMPEDANCE_DAMPING_RATIO, implied.damping_ratio))
         if not all(given == default or math.isclose(given, value, rel_tol=_MB_RTOL, abs_tol=1e-12)
@@ -97,7 +99,7 @@ class ImpedanceParams:
 
     def model(self) -> ImpedanceModel:
         """The impedance these parameters describe."""
-        if self.m_virt_kg is not None:
+        if self.m_virt_kg is not None and self.b_virt_n_s_per_m is not None:  # both or neither (__post_init__)
             return ImpedanceModel.from_mbc(self.m_virt_kg, self.b_virt_n_s_per_m, self.c_virt_n_per_m, self.time_scale)
         return ImpedanceModel.from_natural(self.c_virt_n_per_m, self.omega0_rad_s, self.damping_ratio, self.time_scale)
 

@@ -20,11 +20,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
 from weaver_sandbox.core.interface import Observation
+
+if TYPE_CHECKING:
+    from weaver_sandbox.core.robot import WeaverParams
 
 LEG = "leg"
 POSTURE = "posture"
@@ -126,6 +129,19 @@ class PostureController(Protocol):
     def reset(self, obs: Observation, feet_body_m: np.ndarray, stance: np.ndarray) -> None: ...
 
     def step(self, obs: Observation, feet_body_m: np.ndarray, stance: np.ndarray, dt_s: float) -> BodyPose: ...
+
+
+class ControllerClass(Protocol):
+    """A controller plug-in class as the registry hands it out (the class object, not an instance):
+    ``kind`` (:data:`LEG` or :data:`POSTURE`), ``Params`` (its parameter dataclass) and the constructor
+    ``cls(params, robot=..., dt_s=..., rng=...)`` -> a :class:`LegController` or :class:`PostureController`."""
+
+    kind: str
+    Params: type
+    __name__: str
+
+    def __call__(self, params: Any, *, robot: WeaverParams, dt_s: float,
+                 rng: np.random.Generator) -> Any: ...
 
 
 def telemetry_of(plugin: Any) -> Mapping[str, Any]:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from weaver_sandbox.core.controllers.protocol import KINDS
+from weaver_sandbox.core.controllers.protocol import KINDS, ControllerClass
 from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.params import param_defaults, parse_params
 from weaver_sandbox.core.plugins import PluginRegistry
@@ -37,7 +37,7 @@ def _check_class(cls: type, shown: str) -> None:
 
 
 #: The controller plug-ins of this process: built-ins, plus whatever is registered at import time.
-REGISTRY = PluginRegistry(
+REGISTRY: PluginRegistry[ControllerClass] = PluginRegistry(
     "controller plug-in",
     ENTRY_POINT_GROUP,
     {

@@ -95,6 +95,7 @@ class GaitParams:
     @property
     def gait_pattern(self) -> GaitPattern:
         if self.pattern == "custom":
+            assert self.duty_factor is not None and self.phase_offsets is not None  # __post_init__ checked
             return GaitPattern(float(self.duty_factor), tuple(float(o) % 1.0 for o in self.phase_offsets))
         named = GAIT_PATTERNS[self.pattern]
         if self.duty_factor is not None:

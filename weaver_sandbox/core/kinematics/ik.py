@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 
@@ -18,9 +19,9 @@ from weaver_sandbox.core.robot import N_LEGS, WEAVER, LegGeometry, WeaverParams
 
 #: Knee (tibia joint o5) above the line femur joint -> tarsus joint: q4 <= 0. The standing pose
 #: ``nominal_stance_q`` uses it and the joint limits (q4 in [-2.6, 1.2] rad) favour it.
-TIBIA_UP = "up"
+TIBIA_UP: Final = "up"
 #: Knee below that line: q4 >= 0 (mostly outside the q4 limits when standing).
-TIBIA_DOWN = "down"
+TIBIA_DOWN: Final = "down"
 _REACH_TOL = 1e-12
 
 

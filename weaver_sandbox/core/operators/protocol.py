@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -48,3 +48,14 @@ class Operator(Protocol):
     def reset(self, course: CourseLine) -> None: ...
 
     def command(self, t_s: float, pose: PlanarPose, scripted: np.ndarray) -> np.ndarray: ...
+
+
+class OperatorClass(Protocol):
+    """An operator plug-in class as the registry hands it out (the class object): ``kind``
+    (``"operator"``), ``Params`` (its parameter dataclass) and the constructor ``cls(params)`` -> an
+    :class:`Operator`."""
+
+    kind: str
+    Params: type
+
+    def __call__(self, params: Any) -> Operator: ...

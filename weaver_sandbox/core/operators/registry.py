@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from weaver_sandbox.core.errors import InputError
+from weaver_sandbox.core.operators.protocol import Operator, OperatorClass
 from weaver_sandbox.core.params import parse_params
 from weaver_sandbox.core.plugins import PluginRegistry
 
@@ -17,7 +18,7 @@ def _check_class(cls: type, shown: str) -> None:
 
 
 #: The operator plug-ins: built-ins plus whatever is registered at import time.
-REGISTRY = PluginRegistry(
+REGISTRY: PluginRegistry[OperatorClass] = PluginRegistry(
     "operator plug-in",
     "weaver_sandbox.operators",
     {
@@ -29,7 +30,7 @@ REGISTRY = PluginRegistry(
 )
 
 
-def make_operator(name: str, params: Mapping[str, Any] | None = None) -> Any:
+def make_operator(name: str, params: Mapping[str, Any] | None = None) -> Operator:
     """Build operator ``name`` with validated ``params`` (unknown key -> ValueError naming it)."""
     cls = REGISTRY.load(name)
     return cls(parse_params(cls.Params, params, owner=f"operator {name!r}"))

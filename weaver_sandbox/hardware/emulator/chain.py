@@ -7,7 +7,9 @@ honoured; injected faults (missing servo, no reply, corrupted CRC, slow replies)
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -198,7 +200,8 @@ class ServoBus:
         return []
 
 
-_HANDLERS = {
+#: Instruction code -> its handler (a packet may carry any code; unknown ones have none).
+_HANDLERS: dict[int, Callable[[ServoBus, pr.Packet, Any, float], list[_Reply]]] = {
     Instruction.PING: ServoBus._ping, Instruction.READ: ServoBus._read, Instruction.WRITE: ServoBus._write,
     Instruction.REBOOT: ServoBus._reboot, Instruction.SYNC_READ: ServoBus._sync_read,
     Instruction.SYNC_WRITE: ServoBus._sync_write, Instruction.BULK_READ: ServoBus._bulk_read,

@@ -77,11 +77,11 @@ def _old_note(folder: Path, name: str) -> str | None:
     return _removed(folder, f"the earlier {name}, replaced by weaver pid {owner['pid']}, which has ended")
 
 
-def clean_stale_partials(parent: str | os.PathLike, report: Report | None = None) -> list[str]:
+def clean_stale_partials(parent: str | os.PathLike[str], report: Report | None = None) -> list[str]:
     """Remove staging (``.<name>.partial-*``) and set-aside (``.<name>.old-*``) folders in ``parent`` whose
     owner process has ended (an earlier result whose replacement was cut short is put back); return
     (and report) one line per such folder found, removed, restored or kept."""
-    notes = []
+    notes: list[str] = []
     try:
         entries = sorted(os.scandir(parent), key=lambda e: e.name)
     except OSError:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
@@ -159,3 +159,14 @@ class LayeredTerrain:
         for component in self.layout():
             np.maximum(h, component.heights(x, y), out=h)
         return float(h[0]) if np.ndim(x_m) == 0 and np.ndim(y_m) == 0 else h.reshape(np.broadcast(x_m, y_m).shape)
+
+
+class TerrainClass(Protocol):
+    """A terrain type as the registry hands it out (the class object): its ``Config`` class and the
+    :meth:`LayeredTerrain.from_config` constructor (a type need not derive from :class:`LayeredTerrain`
+    if it provides the same API)."""
+
+    Config: type[TerrainConfig]
+    __name__: str
+
+    def from_config(self, config: Any, start: Any = None) -> LayeredTerrain: ...

@@ -20,6 +20,13 @@ NO_GROUND = -np.inf
 class Client(Protocol):
     """The subset of ``pybullet_utils.bullet_client.BulletClient`` the terrains use."""
 
+    GEOM_PLANE: int
+    GEOM_BOX: int
+    GEOM_SPHERE: int
+    GEOM_MESH: int
+    GEOM_HEIGHTFIELD: int
+    ACTIVATION_STATE_ENABLE_SLEEPING: int
+
     def createCollisionShape(self, *args: Any, **kwargs: Any) -> int: ...  # noqa: N802
     def createMultiBody(self, *args: Any, **kwargs: Any) -> int: ...  # noqa: N802
     def changeDynamics(self, *args: Any, **kwargs: Any) -> None: ...  # noqa: N802

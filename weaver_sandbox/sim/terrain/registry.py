@@ -16,7 +16,7 @@ from pydantic_core import InitErrorDetails
 
 from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.plugins import PluginRegistry
-from weaver_sandbox.sim.terrain.base import TerrainConfig
+from weaver_sandbox.sim.terrain.base import TerrainClass, TerrainConfig
 
 ENTRY_POINT_GROUP = "weaver_sandbox.terrains"
 _API = ("from_config", "regenerate", "build", "height_at")
@@ -35,7 +35,7 @@ def _check_class(cls: type, shown: str) -> None:
 #: The built-in types: module ``weaver_sandbox.sim.terrain.<name>``, class ``<Name>Terrain``.
 BUILTINS = ("flat", "slope", "blocks", "rubble", "heightfield", "testbed")
 #: The terrain types of this process: built-ins, plus whatever is registered at import time.
-REGISTRY = PluginRegistry("terrain type", ENTRY_POINT_GROUP,
+REGISTRY: PluginRegistry[TerrainClass] = PluginRegistry("terrain type", ENTRY_POINT_GROUP,
                           {name: f"weaver_sandbox.sim.terrain.{name}:{name.title()}Terrain" for name in BUILTINS},
                           _check_class)
 register = REGISTRY.register

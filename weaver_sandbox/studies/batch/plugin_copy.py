@@ -30,7 +30,9 @@ def copy_plugin_files(data: dict[str, Any], folder: Path) -> dict[str, Any]:
     out = copy.deepcopy(data)
     for section, key in COPIED_KEYS:
         sel = out.get(section)
-        value = sel.get(key) if isinstance(sel, dict) else None
+        if not isinstance(sel, dict):
+            continue
+        value = sel.get(key)
         found = file_target(value) if isinstance(value, str) else None
         if found is None:
             continue
