@@ -8,6 +8,8 @@ specification and are the defaults of the plug-ins that implement them. Units ar
 
 from __future__ import annotations
 
+from typing import TypedDict
+
 #: Labels of the paper's two controller sets, as the sandbox names its stacks.
 POSITION = "position"
 IMPEDANCE_INCLINATION = "impedance + inclination"
@@ -37,7 +39,7 @@ TABLE_IV = {
 }
 TABLE_IV_RUNS = 3
 #: Table V, CoT walking up an incline (deg -> controller -> (mean, std)); None: "not possible".
-TABLE_V = {
+TABLE_V: dict[float, dict[str, tuple[float, float] | None]] = {
     10.0: {POSITION: (30.36, 3.74), IMPEDANCE_INCLINATION: (25.0, 2.0)},
     20.0: {POSITION: (301.9, 148.35), IMPEDANCE_INCLINATION: (45.0, 8.77)},
     30.0: {POSITION: None, IMPEDANCE_INCLINATION: (156.5, 39.56)},
@@ -47,5 +49,19 @@ COT_REDUCTION_20DEG_PCT = 85.1
 LIMITS_DEG = {POSITION: {"walk": 20.0, "static": 30.0}, IMPEDANCE_INCLINATION: {"walk": 30.0, "static": 50.0}}
 #: The multi-terrain testbed: segment heights as % of the body height, variance reductions, runs.
 TESTBED_SEGMENT_HEIGHT_PCT = {"A": 113.0, "B": 28.0, "C": 11.0, "D": 72.0}
-TESTBED = {"A": {"s_roll_pct": 58.51, "s_pitch_pct": 63.66}, "B-D": {"s_roll_pct": 88.01, "s_pitch_pct": 73.86},
-           "cot_reduction_A_pct": 54.3, "impedance_runs": 15, "position_runs": 2}
+
+
+class SegmentVariance(TypedDict):
+    """Variance reductions of body roll and pitch, impedance vs position control, in one segment (%)."""
+
+    s_roll_pct: float
+    s_pitch_pct: float
+
+
+#: The testbed results: per segment ("A", "B-D") the variance reductions, the CoT reduction in A (%),
+#: and the number of runs of each controller set.
+Testbed = TypedDict("Testbed", {"A": SegmentVariance, "B-D": SegmentVariance, "cot_reduction_A_pct": float,
+                                "impedance_runs": int, "position_runs": int})
+TESTBED: Testbed = {"A": {"s_roll_pct": 58.51, "s_pitch_pct": 63.66},
+                    "B-D": {"s_roll_pct": 88.01, "s_pitch_pct": 73.86},
+                    "cot_reduction_A_pct": 54.3, "impedance_runs": 15, "position_runs": 2}

@@ -29,6 +29,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
+from typing import NoReturn
 
 import dynamixel_sdk as sdk
 import numpy as np
@@ -80,7 +81,7 @@ class DynamixelRobot:
         self.joints = JointMap(config)
         self._read_poll_s = read_poll_s
         self.bus: Bus | None = None
-        self._reader = None
+        self._reader: sdk.GroupSyncRead | None = None
         self._comm = CommWatch(config.comm_failure_window_s)
         self._tick = TickClock(self.dt_s, clock, sleep)
         self._failed_attempts = 0
@@ -115,11 +116,11 @@ class DynamixelRobot:
     def open(self) -> DynamixelRobot:
         """Run the start-up sequence; raises :class:`StartRefused` (port closed again) if a check fails."""
         try:
-            self.open_port()
-            with self.bus.patient(STARTUP_RETRIES):
-                startup.check_servos(self.bus, self.joints, self.config.port)
-                startup.configure(self.bus, self.joints, self.config.return_delay_us)
-                self._reader = self.bus.reader(Addr.INDIRECT_DATA_1, TICK_BLOCK_BYTES, self.joints.ids)
+            bus = self.open_port()
+            with bus.patient(STARTUP_RETRIES):
+                startup.check_servos(bus, self.joints, self.config.port)
+                startup.configure(bus, self.joints, self.config.return_delay_us)
+                self._reader = bus.reader(Addr.INDIRECT_DATA_1, TICK_BLOCK_BYTES, self.joints.ids)
                 self._start_from_present()
         except BaseException:
             self.shutdown_port(torque_off=self._torque_on)
@@ -142,10 +143,18 @@ class DynamixelRobot:
         self.bus = None
         self.holding = False
 
-    def open_port(self) -> None:
-        """Open the configured port (StartRefused if that fails) and start the robot clock."""
-        self.bus = self._new_bus()
+    @property
+    def _open_bus(self) -> Bus:
+        """The open bus; SafetyStop if the port is closed."""
+        if self.bus is None:
+            raise SafetyStop("robot is not open")
+        return self.bus
+
+    def open_port(self) -> Bus:
+        """Open the configured port (StartRefused if that fails), start the robot clock; the bus."""
+        self.bus = bus = self._new_bus()
         self._t0 = self._clock()
+        return bus
 
     def _new_bus(self) -> Bus:
         cfg = self.config
@@ -162,7 +171,7 @@ class DynamixelRobot:
 
     def probe(self) -> list[startup.ServoProbe]:
         """Ping every configured servo and read its state (needs an open port, changes nothing)."""
-        return startup.probe(self.bus, self.joints)
+        return startup.probe(self._open_bus, self.joints)
 
     def _start_from_present(self) -> None:
         block = self._read_tick_block()
@@ -182,7 +191,7 @@ class DynamixelRobot:
         self.last_goal_rad, self.last_goal_ticks = obs.q_rad.copy(), ticks
         if self.dry_run:
             return
-        bus, joints, n = self.bus, self.joints, len(self.joints.ids)
+        bus, joints, n = self._open_bus, self.joints, len(self.joints.ids)
         startup.write_verified(bus, joints, Addr.GOAL_POSITION, 4, ticks.ravel(), "goal = present position")
         wd_units = self.config.bus_watchdog_ms // 20
         startup.write_verified(bus, joints, Addr.BUS_WATCHDOG, 1, [wd_units] * n, "bus watchdog")
@@ -204,8 +213,9 @@ class DynamixelRobot:
         t_s = self._clock() - self._t0
         if block is None:
             if not self._comm.failed(t_s):
-                self._stop(CommunicationLost(f"no complete read for {t_s - self._comm.last_ok_s:.3f} s "
+                self._stop(CommunicationLost(f"no complete read for {self._comm.silent_s(t_s):.3f} s "
                                              f"(window {self._comm.window_s} s): {self.comm_log[-1]}"))
+            assert self.status is not None and self.last_obs is not None  # open() read the first ones
             self.status.stale = True
             return self.last_obs
         self._comm.ok(t_s)
@@ -226,7 +236,7 @@ class DynamixelRobot:
         self.last_guard = guarded
         if self.dry_run:
             self.would_send.append((self._clock() - self._t0, ticks.copy()))
-        elif not self._guarded(self.bus.sync_write, Addr.GOAL_POSITION, 4, self.joints.ids, ticks.ravel()):
+        elif not self._guarded(self._open_bus.sync_write, Addr.GOAL_POSITION, 4, self.joints.ids, ticks.ravel()):
             self.comm_log.append("goal sync write failed")
         self.last_goal_rad, self.last_goal_ticks = guarded.q_rad, ticks
 
@@ -245,7 +255,7 @@ class DynamixelRobot:
                   for k in range(len(self.joints.ids))]
         if self.dry_run:
             return
-        if not self._guarded(self.bus.sync_write, Addr.POSITION_D_GAIN, 6, self.joints.ids, values):
+        if not self._guarded(self._open_bus.sync_write, Addr.POSITION_D_GAIN, 6, self.joints.ids, values):
             self._stop(CommunicationLost("PID gain sync write failed"))
 
     def _guarded(self, fn: Callable, *args):
@@ -276,7 +286,7 @@ class DynamixelRobot:
                 pass
         self._torque_off_all()
 
-    def _stop(self, exc: SafetyStop) -> None:
+    def _stop(self, exc: SafetyStop) -> NoReturn:
         self.safe_stop(str(exc))
         self._stopped = exc
         raise exc
@@ -294,6 +304,8 @@ class DynamixelRobot:
     def _hold_goals(self) -> bool:
         """Goal = last present position (inside the servo limits); False if it could not be sent."""
         q = self.last_obs.q_rad if self.last_obs is not None else self.last_goal_rad
+        if q is None or self.bus is None:  # never read a position: nothing to hold
+            return False
         ticks = np.clip(self.joints.to_ticks(q), self.joints.tick_low, self.joints.tick_high)
         self._hold_ticks = ticks
         self._hold_known = {(f.where, f.kind) for f in self._findings()} if self.status is not None else set()
@@ -308,11 +320,11 @@ class DynamixelRobot:
         while self.holding and self._clock() < end and not should_stop():
             try:
                 block = self._read_tick_block()
-                ok = block is not None and self.bus.sync_write(Addr.GOAL_POSITION, 4, self.joints.ids,
+                ok = block is not None and self._open_bus.sync_write(Addr.GOAL_POSITION, 4, self.joints.ids,
                                                                self._hold_ticks.ravel())
             except PortLost:
                 ok = False
-            if ok:
+            if ok and block is not None:
                 self.last_obs, self.status = self._decode(block)
                 stops = [f for f in self._findings()
                          if f.severity == "stop" and (f.where, f.kind) not in self._hold_known]
@@ -326,15 +338,17 @@ class DynamixelRobot:
         """Torque off on every servo (:func:`.shutdown.torque_off`); the result goes to ``torque_report``."""
         self._torque_on = False
         self.holding = False
-        self.torque_report, self.bus = torque_off(self.bus, self.joints, self._reopen)
+        self.torque_report, self.bus = torque_off(self._open_bus, self.joints, self._reopen)
 
     # -- monitoring ------------------------------------------------------------------------------
     def _findings(self) -> list[Finding]:
+        if self.status is None:  # nothing read yet
+            return []
         return check_status(*self._status_arrays(self.status), self.joints.status_limits, self.joints.names,
                             expect_torque=self._torque_on)
 
     @staticmethod
-    def _status_arrays(s: BusStatus) -> tuple[np.ndarray, ...]:
+    def _status_arrays(s: BusStatus) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return (s.hardware_error.ravel(), s.temperature_c.ravel(), s.voltage_v.ravel(), s.torque_enabled.ravel(),
                 s.watchdog_expired.ravel())
 
@@ -356,22 +370,24 @@ class DynamixelRobot:
     # -- the per-tick read -----------------------------------------------------------------------
     def _read_tick_block(self) -> dict[int, bytes] | None:
         """The per-tick sync read with retries: id -> 12 bytes, or None (reason in ``comm_log``)."""
-        ids = self.joints.ids
-        for _ in range(1 + self.bus.retries):
-            result = self.bus.call(self._reader.txRxPacket)
+        ids, bus, reader = self.joints.ids, self._open_bus, self._reader
+        if reader is None:
+            raise SafetyStop("robot is not open")
+        for _ in range(1 + bus.retries):
+            result = bus.call(reader.txRxPacket)
             if result == sdk.COMM_SUCCESS:
-                block = {i: bytes(self._reader.data_dict[i]) for i in ids}
+                block = {i: bytes(reader.data_dict[i]) for i in ids}
                 if all(len(b) == TICK_BLOCK_BYTES for b in block.values()):
                     return block
-            self.comm_log.append(f"sync read: {self.bus.packets.getTxRxResult(result)} at {self._first_silent()}")
+            self.comm_log.append(f"sync read: {bus.packets.getTxRxResult(result)} at {self._first_silent(reader)}")
             self._failed_attempts += 1
-            self.bus.drain()
+            bus.drain()
         return None
 
-    def _first_silent(self) -> str:
+    def _first_silent(self, reader: sdk.GroupSyncRead) -> str:
         """The first servo without data after a failed sync read (the SDK stops at it)."""
         for dxl_id in self.joints.ids:
-            if len(self._reader.data_dict.get(dxl_id) or []) != TICK_BLOCK_BYTES:
+            if len(reader.data_dict.get(dxl_id) or []) != TICK_BLOCK_BYTES:
                 return self.joints.label(dxl_id)
         return "unknown servo"
 

@@ -120,7 +120,11 @@ class CommWatch:
         self.consecutive += 1
         if self.last_ok_s is None:
             self.last_ok_s = t_s
-        return t_s - self.last_ok_s <= self.window_s
+        return self.silent_s(t_s) <= self.window_s
+
+    def silent_s(self, t_s: float) -> float:
+        """Seconds from the last good read (or the first failure, if none was good) to ``t_s``."""
+        return 0.0 if self.last_ok_s is None else t_s - self.last_ok_s
 
 
 @dataclass(frozen=True)

@@ -48,9 +48,9 @@ def probe_bus(config: HardwareConfig) -> list[ServoProbe]:
     """Open the port, ping and read every configured servo, close; changes nothing on the servos (nor
     starts the IMU plug-in: a probe reads only the bus)."""
     robot = DynamixelRobot(config.model_copy(update={"imu": None}), dry_run=True)
-    robot.open_port()
+    bus = robot.open_port()
     try:
-        with robot.bus.patient(3):
+        with bus.patient(3):
             return robot.probe()
     finally:
         robot.shutdown_port(torque_off=False)

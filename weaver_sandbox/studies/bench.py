@@ -83,7 +83,7 @@ def _full_pass(scenario: Scenario, params: WeaverParams, goals: np.ndarray | Non
     try:
         result = run_scenario(scenario, params=params, on_tick=on_tick)
         tail = (cpu_clock() - last[0], _wall() - last[1])
-        identical = (bare is not None and len(rows) + 1 == len(goals)
+        identical = (bare is not None and goals is not None and len(rows) + 1 == len(goals)
                      and bool(np.array_equal(bare.last_torque_nm(), result.series["torque_true_nm"][-1].ravel())))
     finally:
         if bare is not None:
@@ -143,7 +143,10 @@ def bench(scenarios: Scenario | Mapping[str, Scenario], *, repeats: int = 5, par
         raise InputError(f"must be >= 1, got {repeats}", key="--repeats")
     scenarios = {"reference": scenarios} if isinstance(scenarios, Scenario) else dict(scenarios)
     say = progress or (lambda text: None)
-    first, goals, rounds, parts = {}, {}, {k: [] for k in scenarios}, {k: [] for k in scenarios}
+    first: dict[str, dict] = {}
+    goals: dict[str, np.ndarray] = {}
+    rounds: dict[str, list[dict]] = {k: [] for k in scenarios}
+    parts: dict[str, list[dict]] = {k: [] for k in scenarios}
     for name, sc in scenarios.items():
         say(f"{name}: warm-up, full stack")
         first[name] = _full_pass(sc, params)

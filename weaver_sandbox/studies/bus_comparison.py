@@ -94,6 +94,7 @@ def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float,
             cmd += ["--set", o]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
         try:
+            assert proc.stdout is not None  # stdout=PIPE
             port = proc.stdout.readline().split(" on ")[-1].strip()
             imu = {"plugin": "weaver_sandbox.hardware.emulator.link:LinkImu", "options": {"path": str(link)}}
             cfg = load_hardware_config(port=port, imu=imu)
@@ -103,7 +104,8 @@ def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float,
                 result = run_loop(robot, walking_stack(cfg.dt_s, forward_mps, ramp_s, duration_s - ramp_s), duration_s)
                 stats = robot.tick_stats()
             wall = time.perf_counter() - wall0
-            summary = f"{stats.summary()}; {robot.torque_report.summary()}; stop: {result.stop_reason or 'none'}"
+            off = robot.torque_report.summary() if robot.torque_report is not None else "no torque-off attempted"
+            summary = f"{stats.summary()}; {off}; stop: {result.stop_reason or 'none'}"
         finally:
             proc.terminate()
             proc.communicate(timeout=60)

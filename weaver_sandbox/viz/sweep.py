@@ -36,6 +36,7 @@ def plot_sweep(sweep: Sweep, summary: Sequence[Mapping], out: Path) -> list[Path
     metric = s.plot.metric or s.metrics[0]
     keys = s.swept_keys
     numeric = [k for k in keys if all(_is_number(p["params"].get(k)) for p in summary)]
+    x: str | None
     if s.plot.x is not None:  # as asked (a line over x when no y is given)
         x, y = s.plot.x, s.plot.y
     else:  # the first two numeric swept keys

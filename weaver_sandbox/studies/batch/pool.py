@@ -214,7 +214,9 @@ def run_many(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | Non
     records: list[RunRecord | None] = [None] * len(specs)
     with running(make_pool(min(workers, max(1, len(specs))), scheduler)) as pool:
         for i, future in completed(pool, specs, run_fn=run_fn):
-            records[i] = future.result()
+            records[i] = record = future.result()
             if on_done is not None:
-                on_done(records[i])
-    return records  # type: ignore[return-value]
+                on_done(record)
+    done = [r for r in records if r is not None]
+    assert len(done) == len(specs)  # completed() yields every spec's future, or the first failure raised
+    return done

@@ -13,11 +13,15 @@ import socket
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from weaver_sandbox.core.errors import InputError, one_line
 from weaver_sandbox.studies.batch.run_folder import controller_label, save_run
+
+if TYPE_CHECKING:
+    from weaver_sandbox.config.scenario import Scenario
 
 #: The time series a :class:`RunRecord` keeps for analyses and plots (the full series is in the run's CSV).
 KEPT_SERIES = ("t_s", "body_pos_m", "body_rpy_rad", "imu_roll_rad", "imu_pitch_rad", "servo_power_w",
@@ -60,7 +64,7 @@ class RunSpec:
     plots: bool = True
     root: str | None = None
     keep_series: tuple[str, ...] = KEPT_SERIES
-    resolved: object | None = None
+    resolved: Scenario | None = None
 
     @property
     def save_path(self) -> Path | None:
@@ -84,7 +88,7 @@ class RunRecord:
     the run ran (``host``, ``pid``)."""
 
     spec: RunSpec
-    scenario: object  # scenario.Scenario (resolved)
+    scenario: Scenario  # resolved
     status: str
     message: str
     metrics: dict

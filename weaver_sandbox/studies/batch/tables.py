@@ -70,7 +70,8 @@ def records_csv(records: Iterable[RunRecord], metrics: Sequence[str] | None = No
         for r in records:
             keys += [k for k in ordered_metrics(r.metrics) if k != "status" and k not in keys]
         metrics = keys
-    rows = [["scenario", "controller", "run", "seed", "tag", "status", "message", *metrics, "wall_time_s", "run_dir"]]
+    rows: list[list[object]] = [["scenario", "controller", "run", "seed", "tag", "status", "message", *metrics,
+                                 "wall_time_s", "run_dir"]]
     rows += [[r.scenario_name, r.label, r.spec.run_index + 1, r.seed, r.spec.tag, r.status, r.message,
               *(r.metrics.get(m) for m in metrics), f"{r.wall_time_s:.2f}", r.run_dir or ""] for r in records]
     return csv_text(rows)

@@ -154,7 +154,7 @@ def _step_loop(robot, scenario: Scenario, controller, n: int, t0: float, payload
     """Run n ticks, adding the payload at the first tick >= t0: (rows, load time, pre-step q, gearbox, status)."""
     client, body = robot.client, robot.robot_id
     base_mass = client.getDynamicsInfo(body, -1)[0]
-    rows = {k: [] for k in _ROWS}
+    rows: dict[str, list] = {k: [] for k in _ROWS}
     truth = robot.ground_truth()
     monitor = TerminationMonitor(termination_rules(scenario), robot.dt_s, truth.body_pos_m[:2], 0.0, False)
     obs = robot.read()

@@ -24,8 +24,8 @@ def _formats(width: int) -> dict:
     }
 
 
-def _table(report: dict, width: int) -> list[tuple[list[str], list[str]]]:
-    """Per row: (step cells analytic + signals + model, or [] ) and the signal-only cells, formatted."""
+def _table(report: dict, width: int) -> list[list[str]]:
+    """The formatted cells of each row: analytic, signals and model for a step row; signals only for an error row."""
     a, s = report["analytic"], report["sim"]
     mo = report["model"]["variants"]["full"]["commanded"]
     fmt = _formats(width)

@@ -84,8 +84,9 @@ def setting_values(records, setting: Setting, study_cases: Sequence[Case]) -> li
         row = {c.name: case_values(tags[spec_tag(setting, c)][k], c) for c in study_cases
                if k in tags.get(spec_tag(setting, c), {})}
         tb = [tags.get(spec_tag(setting, c), {}).get(k) for c in study_cases if c.kind == "testbed"]
-        if len(tb) == 2 and all(tb):
-            row[S_CASE] = s_values(*tb)
+        pos, imp = tb if len(tb) == 2 else (None, None)
+        if pos is not None and imp is not None:
+            row[S_CASE] = s_values(pos, imp)
         out.append(row)
     return out
 

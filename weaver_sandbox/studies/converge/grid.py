@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from weaver_sandbox.sim.engine import REFERENCE_PHYSICS_RATE_HZ
 from weaver_sandbox.studies import batch as bx
 from weaver_sandbox.studies.batch.spec import KEPT_SERIES
+from weaver_sandbox.studies.experiments.sets import ControllerSet
 from weaver_sandbox.studies.reproduce.plan import IMPEDANCE, POSITION
 
 REFERENCE = "reference"
@@ -47,7 +48,7 @@ class Case:
     name: str
     kind: str
     scenario: str
-    controller: object  # experiments.ControllerSet
+    controller: ControllerSet
     duration_s: float
     extra: tuple[str, ...] = ()
 

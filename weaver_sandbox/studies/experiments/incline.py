@@ -6,12 +6,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from weaver_sandbox.studies.batch import ExperimentInputError, RunRecord, RunSpec, derive_seeds, run_overrides
 from weaver_sandbox.studies.batch.tables import fmt_num
 from weaver_sandbox.studies.experiments.sets import ControllerSet
+
+if TYPE_CHECKING:
+    from weaver_sandbox.sim.terrain.slope import SlopeTerrainConfig
 
 #: Run statuses that end a run successfully or at least without failure.
 OK_STATUSES = ("completed", "goal_reached")
@@ -72,11 +76,13 @@ def plan_incline(sets: Sequence[ControllerSet], walk_angles: Sequence[float], st
     return specs
 
 
-def _ascent(record: RunRecord) -> tuple[np.ndarray, np.ndarray, object]:
+def _ascent(record: RunRecord) -> tuple[np.ndarray, np.ndarray, SlopeTerrainConfig]:
     """Horizontal unit vector of the ascent and the start xy (world), and the slope terrain config."""
+    from weaver_sandbox.sim.terrain.slope import SlopeTerrainConfig
+
     sc = record.scenario
     terrain = sc.terrain
-    if getattr(terrain, "type", None) != "slope":
+    if not (terrain.type == "slope" and isinstance(terrain, SlopeTerrainConfig)):
         raise ExperimentInputError(f"the incline tests need a slope terrain, got {terrain.type!r}", file=sc.name,
                                    key="terrain.type")
     ang = sc.start.yaw_rad + terrain.heading_rad

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -64,7 +65,7 @@ def _table_v_cell(runs) -> dict:
 
 def analyse_table_v(records) -> dict:
     walk = tagged(records, "walk")
-    out = {}
+    out: dict[str, Any] = {}  # angle -> controller set -> cell, and the 20 deg CoT reduction (%)
     for a in TABLE_V_ANGLES:
         out[f"{a:g}"] = {label: _table_v_cell([r for r in walk if r.label == label and _angle(r.spec.tag) == a])
                          for label in (s.label for s in SETS)}
@@ -77,7 +78,7 @@ def analyse_table_v(records) -> dict:
 def analyse_limits(records) -> dict:
     subset = [r for r in records if r.spec.tag.split(":")[0] in ("walk", "static")]
     summary = ex.incline_summary(subset)
-    edge = {}
+    edge: dict[str, list[dict]] = {}
     for r in tagged(records, "edge"):
         j = ex.judge_walk(r)
         edge.setdefault(r.label, []).append(j)
@@ -186,7 +187,7 @@ def paper_json() -> dict:
 
 def analyse(records: Sequence[bx.RunRecord], cfg: ReproduceConfig, wall_time_s: float | None = None) -> dict:
     """Everything the report shows, JSON-ready."""
-    a = {"config": cfg.as_dict(), "paper": paper_json(), "table_iv": analyse_flat(records),
+    a: dict[str, Any] = {"config": cfg.as_dict(), "paper": paper_json(), "table_iv": analyse_flat(records),
          "table_v": analyse_table_v(records), "limits": analyse_limits(records), "testbed": analyse_testbed(records),
          "wall_time_s": wall_time_s, "n_runs": len(records),
          "run_wall_time_s": float(sum(r.wall_time_s for r in records))}

@@ -11,6 +11,7 @@ S_i uses on-terrain ticks only (:func:`weaver_sandbox.studies.reproduce.analysis
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Literal
 
 from weaver_sandbox.core import paper
 from weaver_sandbox.core.termination import Status
@@ -59,12 +60,20 @@ def _flat_ratio_check(t4: Mapping) -> Claim:
                   f"ratio > 1 and within +-{FLAT_COT_RATIO_TOL:g} of {want:.2f}")
 
 
+def _cot_mean(deg: float, label: str) -> float:
+    """The paper's mean CoT walking up ``deg`` with controller set ``label`` (Table V)."""
+    ref = paper.TABLE_V[deg][label]
+    if ref is None:
+        raise ValueError(f"Table V has no CoT of {label} at {deg:g} deg")
+    return ref[0]
+
+
 def _table_v_check(t5: Mapping) -> Claim:
     pairs = {k: (t5[k][POSITION.label]["cot_success"].get("mean"), t5[k][IMPEDANCE.label]["cot_success"].get("mean"))
              for k in ("10", "20") if k in t5}
-    tv = paper.TABLE_V
-    want = {f"{d:g}": 100.0 * (1.0 - tv[d][IMPEDANCE.label][0] / tv[d][POSITION.label][0]) for d in (10.0, 20.0)}
-    cited = ", ".join(f"{tv[d][IMPEDANCE.label][0]:g} vs {tv[d][POSITION.label][0]:g} ({d:g} deg, "
+    tv = {d: (_cot_mean(d, POSITION.label), _cot_mean(d, IMPEDANCE.label)) for d in (10.0, 20.0)}  # (pos, imp)
+    want = {f"{d:g}": 100.0 * (1.0 - tv[d][1] / tv[d][0]) for d in (10.0, 20.0)}
+    cited = ", ".join(f"{tv[d][1]:g} vs {tv[d][0]:g} ({d:g} deg, "
                       f"{want[f'{d:g}']:.0f} % lower)" for d in (10.0, 20.0))
     tested = {k: (p, i) for k, (p, i) in pairs.items() if p is not None and i is not None}
     lower = [i < p for p, i in tested.values()]
@@ -164,7 +173,7 @@ def _graded_pct(values: list, targets: list) -> Verdict:
     return graded(direction, within, any(v > 0 for v, _ in pairs))
 
 
-def _s_values(tb: Mapping, seg: str) -> tuple[list, list, str]:
+def _s_values(tb: Mapping, seg: Literal["A", "B-D"]) -> tuple[list, list, str]:
     """S_roll, S_pitch of the paired and the pooled runs in ``seg``, the paper's, and the text."""
     p = paper.TESTBED[seg]
     paired = tb.get("variance_reduction_pct", {}).get(seg, {})

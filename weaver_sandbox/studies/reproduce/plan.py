@@ -123,6 +123,8 @@ def _plan_testbed(plan: _Plan) -> None:
 
     segments = testbed_segments()
     goal_x = load_scenario("testbed").goal.distance_m
+    if goal_x is None:  # the repositioned run ends at the same world x as the others
+        raise ValueError("the testbed scenario must set goal.distance_m")
     seeds = bx.derive_seeds(plan.cfg.root_seed, plan.cfg.runs_testbed)
     for k, seed in enumerate(seeds):
         plan.add("testbed", IMPEDANCE, k, seed, "testbed", f"runs/testbed/{IMPEDANCE.slug}/run{k + 1}")

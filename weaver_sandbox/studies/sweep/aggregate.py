@@ -30,7 +30,8 @@ def aggregate(sweep: Sweep, out: str | os.PathLike, *, plots: bool = True) -> di
     records = load_records(sweep, out)
     s = sweep.spec
     keys, metrics = s.swept_keys, s.metrics
-    rows = [["index", "run_id", "point", "replicate", "base", "seed", *keys, "status", *metrics, "wall_time_s"]]
+    rows: list[list[object]] = [["index", "run_id", "point", "replicate", "base", "seed", *keys, "status", *metrics,
+                                 "wall_time_s"]]
     for r in sweep.runs:
         rec = records.get(r.run_id)
         vals = [metric_value(rec, m) if rec else "" for m in metrics]
@@ -41,7 +42,7 @@ def aggregate(sweep: Sweep, out: str | os.PathLike, *, plots: bool = True) -> di
     head = ["point", "base", *keys, "n_runs", "n_done"]
     for m in metrics:
         head += [f"{m}_mean", f"{m}_std", f"{m}_n"]
-    srows = [head]
+    srows: list[list[object]] = [list(head)]
     for p in summary:
         row = [p["point"], p["base"], *(p["params"].get(k) for k in keys), p["n_runs"], p["n_done"]]
         for m in metrics:
@@ -49,8 +50,8 @@ def aggregate(sweep: Sweep, out: str | os.PathLike, *, plots: bool = True) -> di
         srows.append(row)
     paths["summary.csv"] = atomic_write_text(out / "summary.csv", csv_text(srows))
     if plots and records:
-        for p in plot_sweep(sweep, summary, out):
-            paths[p.name] = p
+        for path in plot_sweep(sweep, summary, out):
+            paths[path.name] = path
     write_written(out, ["design.json", *paths])
     return paths
 

@@ -73,13 +73,12 @@ def run_sweep(sweep: Sweep, out_dir: str | os.PathLike, *, workers: int | None =
             progress(outcome.skipped, outcome.total, outcome.skipped)
         todo = [r for r in _unique(sweep.runs) if r.run_id not in outcome.done]
         if todo:
-            own = pool is None
-            pool = make_pool(workers, scheduler) if own else pool
+            run_pool = make_pool(workers, scheduler) if pool is None else pool
             try:
-                _run_todo(sweep, out, todo, outcome, pool, progress, stop_after)
+                _run_todo(sweep, out, todo, outcome, run_pool, progress, stop_after)
             finally:
-                if own:
-                    pool.close()
+                if pool is None:  # our own pool
+                    run_pool.close()
         outcome.stale_files = count_stale(sweep, out)
         if aggregate_results:
             aggregate(sweep, out, plots=plots)

@@ -74,12 +74,14 @@ class Distribution(StrictModel):
 
     def sample(self, rng: np.random.Generator):
         if self.uniform is not None:
-            return float(rng.uniform(*self.uniform))
+            lo, hi = self.uniform
+            return float(rng.uniform(lo, hi))
         if self.loguniform is not None:
             lo, hi = self.loguniform
             return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
         if self.integers is not None:
             return int(rng.integers(self.integers[0], self.integers[1], endpoint=True))
+        assert self.choice is not None  # _exactly_one: the one left
         return self.choice[int(rng.integers(len(self.choice)))]
 
 

@@ -74,7 +74,7 @@ def load_records(sweep: Sweep, out: str | os.PathLike) -> dict[str, dict]:
     records = {}
     for r in sweep.runs:
         record = read_json_record(run_file(Path(out), r.run_id), require=RECORD_KEYS)
-        if valid_record(record, r.run_id, tuple(sweep.spec.metrics)):
+        if record is not None and valid_record(record, r.run_id, tuple(sweep.spec.metrics)):
             records[r.run_id] = record
     return records
 
