@@ -321,7 +321,7 @@ class DynamixelRobot:
             try:
                 block = self._read_tick_block()
                 ok = block is not None and self._open_bus.sync_write(Addr.GOAL_POSITION, 4, self.joints.ids,
-                                                               self._hold_ticks.ravel())
+                                                                     self._hold_ticks.ravel())
             except PortLost:
                 ok = False
             if ok and block is not None:
