@@ -26,7 +26,7 @@ setup(
     ],
     extras_require={
         "test": ["pytest>=8", "pytest-xdist>=3.5", "hypothesis>=6.100", "ruff>=0.5", "import-linter>=2.1",
-                 "mypy>=1.10"],
+                 "mypy>=2.5"],  # 2.5: the version that reports 0 errors (D-140)
         "dask": ["dask[distributed]>=2024.1"],
         "video": ["imageio>=2.30", "imageio-ffmpeg>=0.4"],  # MP4 output of weaver run --video (GIF needs none)
     },
