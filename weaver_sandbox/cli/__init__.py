@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import importlib
 import sys
-from typing import NamedTuple
+from collections.abc import Sequence
+from typing import Any, NamedTuple
 
 import click
 
@@ -60,14 +61,15 @@ class LazyGroup(click.Group):
         command.short_help = entry.summary  # wherever click lists it, the table's line
         return command
 
-    def main(self, *args, standalone_mode: bool = True, **kwargs):
+    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
+             complete_var: str | None = None, standalone_mode: bool = True, **kwargs: Any) -> Any:
         """click's ``main``; a Ctrl-C that lands between the guarded steps (parsing, loading and running
         the command, each under :func:`~weaver_sandbox.cli.common.interrupt_exit_status`) is one line
         and exit 130 too, instead of click's "Aborted!" and exit 1."""
         if not standalone_mode:
-            return super().main(*args, standalone_mode=False, **kwargs)
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **kwargs)
         try:
-            status = super().main(*args, standalone_mode=False, **kwargs)
+            status = super().main(args, prog_name, complete_var, standalone_mode=False, **kwargs)
         except click.exceptions.Abort as exc:
             if not isinstance(exc.__cause__, KeyboardInterrupt):
                 click.echo("Aborted!", err=True)

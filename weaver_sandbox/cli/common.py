@@ -62,7 +62,7 @@ def _not_empty(path) -> None:
 def note_kept(exc: BaseException, text: str) -> None:
     """Say, in the one line an interrupted command ends with, what it kept (the innermost note wins)."""
     if not getattr(exc, "kept", None):
-        exc.kept = text
+        setattr(exc, "kept", text)  # noqa: B010 -- an ad-hoc attribute of any exception, read with getattr
 
 
 @contextlib.contextmanager

@@ -25,11 +25,12 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from weaver_sandbox.config.scenario import Scenario
-from weaver_sandbox.core.controllers.protocol import telemetry_columns
+from weaver_sandbox.core.controllers.protocol import Controller, telemetry_columns
 from weaver_sandbox.core.errors import InputError
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.robot import N_JOINTS, N_LEGS, WEAVER, WeaverParams
@@ -47,6 +48,11 @@ from weaver_sandbox.studies.runner import (
     random_streams,
     termination_rules,
 )
+
+if TYPE_CHECKING:
+    from weaver_sandbox.core.operators import OperatedCommand
+    from weaver_sandbox.sim.ground_truth import GroundTruth
+    from weaver_sandbox.sim.world import SimRobot
 
 #: Largest seed :meth:`Simulation.reset` accepts (the scenario key ``seed``'s bound).
 MAX_SEED = 2**63 - 1
@@ -78,14 +84,14 @@ class _Run:
     """The state of one run between :meth:`Simulation.reset` and its end."""
 
     scenario: Scenario
-    robot: object
-    controller: object
+    robot: SimRobot
+    controller: Any  # a Controller; plug-in stacks add set_command / telemetry
     rec: SeriesRecorder
     monitor: TerminationMonitor
-    command: object
+    command: OperatedCommand
     bounds: TerrainBounds
     obs: Observation
-    truth: object
+    truth: GroundTruth
     n_ticks: int
     heading_rad: float
     segments: dict
@@ -107,7 +113,7 @@ class Simulation:
     """
 
     def __init__(self, scenario: Scenario, *, params: WeaverParams = WEAVER, gui: bool = False,
-                 controller: object | ControllerFactory | None = None,
+                 controller: Controller | ControllerFactory | None = None,
                  on_tick: Callable[[int, int], None] | None = None, frame_hook=None) -> None:
         self.base_scenario = scenario
         self.params = params
@@ -167,7 +173,8 @@ class Simulation:
             return build_scenario_controller(scenario, dt_s, rng, self.params)
         if callable(getattr(c, "step", None)) and not isinstance(c, type):
             return c
-        return c(scenario, dt_s, rng, self.params)
+        factory = cast(ControllerFactory, c)  # not a controller object: the factory the docstring names
+        return factory(scenario, dt_s, rng, self.params)
 
     def close(self) -> None:
         """Disconnect the physics client (idempotent). The recorded run stays readable: :meth:`result`."""

@@ -175,7 +175,11 @@ def terrain_grid(scenario, path_xy: np.ndarray) -> dict:
 def _rounded(a: np.ndarray) -> list:
     """``a`` as nested lists of numbers rounded to DECIMALS; a non-finite value becomes None (JSON null)."""
     a = np.round(np.asarray(a, dtype=float), DECIMALS)
-    return np.where(np.isfinite(a), a, None).tolist() if not np.isfinite(a).all() else a.tolist()
+    if np.isfinite(a).all():
+        return a.tolist()
+    out = a.astype(object)
+    out[~np.isfinite(a)] = None
+    return out.tolist()
 
 
 def _plots(replay: Replay) -> list[dict]:

@@ -7,8 +7,9 @@ from __future__ import annotations
 import math
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypedDict
 
 import click
 
@@ -27,6 +28,13 @@ HOLD_OPTION = click.option("--hold-s", type=float, default=None,
                                 "(default: until Ctrl-C on a terminal, else 0).")
 
 
+class _Timing(TypedDict, total=False):
+    """The time base a :class:`~weaver_sandbox.hardware.robot.DynamixelRobot` runs on, if not the wall clock."""
+
+    clock: Callable[[], float]
+    sleep: Callable[[float], None]
+
+
 def drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | None, record: Path | None,
           sim_clock: Path | None = None, imu=None) -> None:
     """Open, run the loop, stop into the safe state, hold if asked, torque off; report what the servos
@@ -38,7 +46,7 @@ def drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | Non
     flag = StopSignals(lambda m: click.echo(m, err=True))
     with flag.installed():
         try:
-            timing = {}
+            timing: _Timing = {}
             if sim_clock is not None:  # a physics-backed bus: run on its simulated time
                 from weaver_sandbox.hardware.emulator.link import LinkClock
 

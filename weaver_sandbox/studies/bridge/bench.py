@@ -155,7 +155,7 @@ def _step_loop(sim, t0: float, payload: float, params: WeaverParams):
     robot = sim.robot
     client, body = robot.client, robot.robot_id
     base_mass = client.getDynamicsInfo(body, -1)[0]
-    rows = {k: [] for k in _ROWS}
+    rows: dict[str, list] = {k: [] for k in _ROWS}
     load_time, q_pre, gearbox = math.nan, None, None
     while not sim.done:
         obs, truth = sim.observation, sim.truth
