@@ -33,6 +33,10 @@ def test_compare_writes_csv_summary_markdown_plots_and_run_folders(tmp_path):
     assert data["reference"] == "position" and data["summary"]["flat"]["position"]["n_runs"] == 2
     assert "s_roll_pct" in data["variance_reduction_pct"]["flat"]["impedance + inclination"]["whole run"]
     assert "| impedance + inclination | 2 |" in (out / "comparison.md").read_text()
+    # not a terminal: one line per finished run, progress in simulated seconds and the time left
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("compare: ")]
+    assert len(lines) == 4 and lines[0].startswith("compare: 1/4 runs, 25 % of the simulated time, about ")
+    assert lines[-1].startswith("compare: 4/4 runs, 100 % of the simulated time, about 0 s left: flat / ")
     assert {"metrics_flat.png", "roll_pitch_flat.png", "phase_planes_flat.png"} <= {p.name for p in out.glob("*.png")}
     assert "S_roll %" in res.output and "impedance + inclination" in res.output
     assert not list(tmp_path.glob(".cmp.partial-*"))

@@ -37,23 +37,31 @@ def tick_progress(label: str):
 
 def run_with_progress(specs, workers: int, label: str, scheduler: str | None = None):
     """Run ``specs`` (:func:`batch.run_many` on ``workers`` processes or the Dask cluster at ``scheduler``)
-    under a tqdm bar over runs on stderr; a missing Dask extra or an unreachable scheduler is one line."""
+    under a bar on stderr weighted by each run's simulated seconds, with the remaining time of
+    :class:`~weaver_sandbox.studies.batch.eta.Eta`; without a terminal one plain line per finished run.
+    A missing Dask extra or an unreachable scheduler is one line."""
+    import time
+
     from tqdm import tqdm
 
     from weaver_sandbox.studies.batch import run_many
+    from weaver_sandbox.studies.batch.eta import Eta, expected_work_s, format_duration
 
-    finished = 0
-    with tqdm(total=len(specs), desc=label, unit="run", disable=None, leave=False) as bar:
+    work = [expected_work_s(s) for s in specs]
+    eta = Eta(work, None if scheduler else workers, time.monotonic())
+    bar_format = "{desc}: {percentage:3.0f}% of {total:.0f} sim s |{bar}| {elapsed} elapsed, {postfix}"
+    with tqdm(total=eta.total_work_s, desc=label, disable=None, leave=False, bar_format=bar_format) as bar:
         def done(record) -> None:
-            nonlocal finished
-            finished += 1
-            name = run_name(record)
+            run_work = float(record.scenario.duration_s)  # the resolved scenario the run ran
+            eta.finish(run_work, record.wall_time_s)
+            left = f"about {format_duration(eta.remaining_s(time.monotonic()))} left"
             if bar.disable:  # not a terminal (CI, a log file): one plain line per finished run instead
-                click.echo(f"{label}: {finished}/{len(specs)} {name}: {record.status}", err=True)
-            bar.set_postfix_str(f"{name}: {record.status}", refresh=False)
-            bar.update(1)
+                click.echo(f"{label}: {eta.runs_done}/{len(specs)} runs, {100 * eta.fraction:.0f} % of the "
+                           f"simulated time, {left}: {run_name(record)}: {record.status}", err=True)
+            bar.set_postfix_str(f"{left}; {run_name(record)}: {record.status}", refresh=False)
+            bar.update(run_work)
 
-        return run_many(specs, workers=workers, scheduler=scheduler, on_done=done)
+        return run_many(specs, workers=workers, scheduler=scheduler, on_done=done, work_s=work)
 
 
 def run_name(record) -> str:

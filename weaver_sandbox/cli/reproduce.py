@@ -14,7 +14,8 @@ from weaver_sandbox.cli.progress import run_with_progress
 
 @click.command()
 @click.option("--full", is_flag=True, help="The paper's repetition counts (3 flat and incline runs per controller, "
-              "15 impedance runs on the testbed) and finer angle sweeps; 71 runs, about 7 min on 2 cores.")
+              "15 impedance runs on the testbed) and finer angle sweeps; 71 runs (the recorded wall time: "
+              "docs/reproduction/full/reproduce.json, wall_time_s).")
 @click.option("--runs", type=int, default=None, help="Runs per controller for the flat and table V experiments and "
               "impedance runs on the testbed (default: quick 1 / 1 / 3, full 3 / 3 / 15).")
 @click.option("--seed", "root_seed", type=int, default=0, show_default=True,
@@ -39,8 +40,10 @@ def reproduce(full, runs, root_seed, workers, scheduler, out_dir, max_duration_s
     static incline limits, and the multi-terrain testbed (S_roll/S_pitch in segments A and B-D,
     CoT reduction in A, CoT and R_a along x like fig. 12, phase planes like fig. 13), every number
     beside the paper's, with the evidence wherever the simulation differs. Also writes
-    reproduce.json, runs.csv and every run's folder under runs/. The quick default takes a few
-    minutes on 2 cores. Each claim gets a verdict: 'yes' only within the tolerance report.md states.
+    reproduce.json, runs.csv and every run's folder under runs/. Progress is shown in simulated
+    seconds with the time left (the runs start longest first); the recorded wall times are in
+    docs/reproduction/*/reproduce.json. Each claim gets a verdict: 'yes' only within the tolerance
+    report.md states.
     """
     import time
     from dataclasses import replace

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 from weaver_sandbox.core.errors import MAX_CAUSE_CHARS, MAX_QUOTED_CHARS, InputError, one_line
 from weaver_sandbox.core.plugins import import_target
+from weaver_sandbox.studies.batch.eta import expected_work_s, longest_first
 from weaver_sandbox.studies.batch.spec import RunRecord, RunSpec, execute_run
 from weaver_sandbox.studies.batch.workers import WorkerPoolExecutor, init_worker
 
@@ -205,15 +206,21 @@ def completed(pool: Pool, specs: Sequence[RunSpec], *, run_fn: Callable[[RunSpec
 
 def run_many(specs: Sequence[RunSpec], *, workers: int = 1, scheduler: str | None = None,
              on_done: Callable[[RunRecord], None] | None = None,
-             run_fn: Callable[[RunSpec], RunRecord] = execute_run) -> list[RunRecord]:
-    """Perform ``specs`` on ``workers`` local processes (or the Dask cluster at ``scheduler``) and
-    return their records in the order of ``specs``. ``on_done(record)`` as each run finishes
+             run_fn: Callable[[RunSpec], RunRecord] = execute_run,
+             work_s: Sequence[float] | None = None) -> list[RunRecord]:
+    """Perform ``specs`` on ``workers`` local processes (or the Dask cluster at ``scheduler``), submitted
+    longest expected run first (:func:`.eta.longest_first`), and return their records in the order of
+    ``specs``; ``work_s``: each spec's expected simulated seconds if the caller has them
+    (:func:`.eta.expected_work_s`). ``on_done(record)`` as each run finishes
     (progress bars); the first run that raises stops the batch with its exception."""
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     records: list[RunRecord | None] = [None] * len(specs)
+    work = list(work_s) if work_s is not None else [expected_work_s(s) for s in specs]
+    order = longest_first(work)  # long runs first: a shorter batch and an honest ETA
     with running(make_pool(min(workers, max(1, len(specs))), scheduler)) as pool:
-        for i, future in completed(pool, specs, run_fn=run_fn):
+        for j, future in completed(pool, [specs[i] for i in order], run_fn=run_fn):
+            i = order[j]
             records[i] = future.result()
             if on_done is not None:
                 on_done(records[i])

@@ -35,7 +35,7 @@ REPOSITION_MARGIN_M = 0.02
 
 @dataclass(frozen=True)
 class ReproduceConfig:
-    """Repetitions and angles. :meth:`quick` finishes in a few minutes, :meth:`full` has the paper's counts."""
+    """Repetitions and angles. :meth:`quick` has fewer runs (21), :meth:`full` the paper's counts (71)."""
 
     full: bool = False
     runs_flat: int = 1
