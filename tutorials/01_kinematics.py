@@ -1,22 +1,29 @@
-"""Tutorial 01 -- kinematics of Weaver's 5-DoF leg.
+# %% [markdown]
+# # Tutorial 01 -- kinematics of Weaver's 5-DoF leg
+#
+# What you learn:
+#   1. forward kinematics (FK): joint angles -> foot position, with the DH frames of table I;
+#   2. the Coxa frame 2 of each leg (z2 points DOWN, y2 outward) and how six legs sit on the body;
+#   3. closed-form inverse kinematics (IK, eqs. 4-14): foot position + tarsus direction -> angles,
+#      with its two solutions "tibia up" (knee above, the standing pose) and "tibia down";
+#   4. where the leg can reach (a workspace slice) and what the joint limits cut away;
+#   5. why the redundant joints matter: the tarsus stays aligned with gravity while the body tilts.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/01_kinematics.py --out results/tutorial_01   (writes five PNGs)
+# ```
 
-What you learn:
-  1. forward kinematics (FK): joint angles -> foot position, with the DH frames of table I;
-  2. the Coxa frame 2 of each leg (z2 points DOWN, y2 outward) and how six legs sit on the body;
-  3. closed-form inverse kinematics (IK, eqs. 4-14): foot position + tarsus direction -> angles,
-     with its two solutions "tibia up" (knee above, the standing pose) and "tibia down";
-  4. where the leg can reach (a workspace slice) and what the joint limits cut away;
-  5. why the redundant joints matter: the tarsus stays aligned with gravity while the body tilts.
-
-Run:  python tutorials/01_kinematics.py --out results/tutorial_01   (writes five PNGs, a few seconds)
-"""
-
+# %%
 import argparse
 from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
+
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -55,8 +62,7 @@ def fig_one_leg(out):
         ax.text(*foot, " foot ({:.3f}, {:.3f}, {:.3f}) m".format(*foot), fontsize=7)
     fig.suptitle("FK in the Coxa frame 2; arrows: x red, y green, z blue of frames 2, 3, 4, 5, 6, e")
     fig.tight_layout()
-    fig.savefig(out / "01_one_leg_frames.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "01_one_leg_frames.png")
 
 
 def leg_points_body(q6):
@@ -109,8 +115,7 @@ def fig_six_legs(out):
              ylabel="z1 (up) [m]", aspect="equal")
     rear.invert_xaxis()  # from behind, left is on the left
     fig.tight_layout()
-    fig.savefig(out / "02_six_legs.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "02_six_legs.png")
 
 
 def fig_tibia_up_down(out):
@@ -129,8 +134,7 @@ def fig_tibia_up_down(out):
     ax.axhline(WEAVER.nominal_body_height_m, color="tab:brown", linewidth=1)  # the ground
     ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
-    fig.savefig(out / "03_tibia_up_down.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "03_tibia_up_down.png")
 
 
 def fig_workspace(out):
@@ -152,8 +156,7 @@ def fig_workspace(out):
                  "outside them; white: unreachable. Star: nominal foot. beta > 0 tilts the foot inward, pushing "
                  "the tarsus joint outward.")
     fig.tight_layout()
-    fig.savefig(out / "04_workspace_slice.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "04_workspace_slice.png")
 
 
 def fig_tilted_body(out):
@@ -188,8 +191,7 @@ def fig_tilted_body(out):
     axes[1, 0].set_ylabel("z0 (up) [m]")
     fig.suptitle("Body tilts, feet fixed on flat ground: IK with gravity per leg keeps every tarsus (red) vertical")
     fig.tight_layout()
-    fig.savefig(out / "05_tarsus_vertical_tilted_body.png", dpi=100)
-    plt.close(fig)
+    show(fig, out / "05_tarsus_vertical_tilted_body.png", dpi=100)
 
 
 def check_ik_round_trip(n=20000, seed=0):
@@ -202,21 +204,55 @@ def check_ik_round_trip(n=20000, seed=0):
     print(f"IK->FK: {res.reachable.mean():.0%} of {n} random targets reachable, worst error {err.max():.1e} m")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
-    out = Path(parser.parse_args().out)
-    out.mkdir(parents=True, exist_ok=True)
-    for make in (fig_one_leg, fig_six_legs, fig_tibia_up_down, fig_workspace, fig_tilted_body):
-        make(out)
-    check_ik_round_trip()
-    print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--out", "/tmp/figures"]`.
 
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-if __name__ == "__main__":
-    main()
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 01 -- kinematics of Weaver's 5-DoF leg")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
+out = Path(tutorial_args(parser, ARGV).out)
+out.mkdir(parents=True, exist_ok=True)
 
-# EXERCISE
+# %% [markdown]
+# ## 1. Forward kinematics of one leg, with every DH frame
+
+# %%
+fig_one_leg(out)
+
+# %% [markdown]
+# ## 2. The six Coxa frames on the body: the same joint angles look mirrored
+
+# %%
+fig_six_legs(out)
+
+# %% [markdown]
+# ## 3. Closed-form IK: two knees, "tibia up" and "tibia down"
+
+# %%
+fig_tibia_up_down(out)
+
+# %% [markdown]
+# ## 4. Where the leg can reach: a workspace slice
+
+# %%
+fig_workspace(out)
+
+# %% [markdown]
+# ## 5. The tarsi stay vertical while the body tilts; IK then FK round trip
+
+# %%
+fig_tilted_body(out)
+check_ik_round_trip()
+print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
+
+# %% [markdown]
+# ## Exercise
 # a) Pitch the body nose-down by 20 deg in fig_tilted_body. Which legs leave their workspace first
 #    (res.ok is False), and is it reach (res.reachable) or a joint limit? Move the feet 3 cm inward
 #    (smaller y2) and try again.

@@ -1,23 +1,28 @@
-"""Tutorial 02 -- gaits: how six legs take turns, and how a foot travels through one stride.
+# %% [markdown]
+# # Tutorial 02 -- gaits: how six legs take turns, and how a foot travels through one stride
+#
+# What you learn:
+#   1. gait diagrams: when each leg is on the ground (stance) or in the air (swing) for the tripod
+#      (duty factor 1/2), ripple (2/3) and wave (5/6) gaits, and how many feet carry the robot;
+#   2. the duty factor beta = T_stance / T_stride and the phase offsets that define a gait;
+#   3. the swing phase as a quintic Bezier curve: where its six control points sit, and why it leaves
+#      and meets the ground moving exactly like a stance foot (continuous position and velocity);
+#   4. stride length S = v * T_stance: at a fixed stride frequency the body speed is set by S, and the
+#      small reach of Weaver's legs (max stride) caps the speed of each gait.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/02_gaits.py --out results/tutorial_02   (writes three PNGs)
+# ```
 
-What you learn:
-  1. gait diagrams: when each leg is on the ground (stance) or in the air (swing) for the tripod
-     (duty factor 1/2), ripple (2/3) and wave (5/6) gaits, and how many feet carry the robot;
-  2. the duty factor beta = T_stance / T_stride and the phase offsets that define a gait;
-  3. the swing phase as a quintic Bezier curve: where its six control points sit, and why it leaves
-     and meets the ground moving exactly like a stance foot (continuous position and velocity);
-  4. stride length S = v * T_stance: at a fixed stride frequency the body speed is set by S, and the
-     small reach of Weaver's legs (max stride) caps the speed of each gait.
-
-Run:  python tutorials/02_gaits.py --out results/tutorial_02   (writes three PNGs, a few seconds)
-"""
-
+# %%
 import argparse
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -64,8 +69,7 @@ def fig_gait_diagrams(out):
                      f"feet on the ground: {down.min()} to {down.max()}", fontsize=10)
     axes[-1].set_xlabel("time (s), stride frequency 1 Hz: black = stance, white = swing")
     fig.tight_layout()
-    fig.savefig(out / "02_gait_diagrams.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "02_gait_diagrams.png")
 
 
 def fig_bezier_swing(out):
@@ -102,8 +106,7 @@ def fig_bezier_swing(out):
            title="P1, P4: lift-off and touchdown at stance speed")
     a2.legend(fontsize=8, loc="center")
     fig.tight_layout()
-    fig.savefig(out / "02_bezier_swing.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "02_bezier_swing.png")
 
 
 def fig_stride_vs_velocity(out):
@@ -123,25 +126,45 @@ def fig_stride_vs_velocity(out):
            title="S = v * beta / f, clamped: slower gaits (higher beta) are capped earlier")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "02_stride_vs_velocity.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "02_stride_vs_velocity.png")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
-    out = Path(parser.parse_args().out)
-    out.mkdir(parents=True, exist_ok=True)
-    fig_gait_diagrams(out)
-    fig_bezier_swing(out)
-    fig_stride_vs_velocity(out)
-    print(f"wrote 3 figures to {out}")
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--out", "/tmp/figures"]`.
 
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-if __name__ == "__main__":
-    main()
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 02 -- gaits: how six legs take turns and how a foot travels")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
+out = Path(tutorial_args(parser, ARGV).out)
+out.mkdir(parents=True, exist_ok=True)
 
-# EXERCISE
+# %% [markdown]
+# ## 1.-2. Gait diagrams and duty factors
+
+# %%
+fig_gait_diagrams(out)
+
+# %% [markdown]
+# ## 3. The quintic Bezier swing
+
+# %%
+fig_bezier_swing(out)
+
+# %% [markdown]
+# ## 4. Stride length against velocity
+
+# %%
+fig_stride_vs_velocity(out)
+print(f"wrote 3 figures to {out}")
+
+# %% [markdown]
+# ## Exercise
 #   a) Make a "tetrapod" gait: pattern="custom", duty_factor=2/3 and phase offsets so that the legs
 #      lift in the pairs (1, 5), (3, 4), (2, 6). Add it to PATTERNS' diagrams: are there always four
 #      feet on the ground? Is any pair of neighbouring legs in the air together?

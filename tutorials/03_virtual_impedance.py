@@ -1,28 +1,33 @@
-"""Tutorial 03 -- choosing the virtual impedance (eq. 20) before any robot moves.
+# %% [markdown]
+# # Tutorial 03 -- choosing the virtual impedance (eq. 20) before any robot moves
+#
+# What you learn:
+#   1. the impedance as a transfer function G(s) = dz/F_z = -1 / (m s^2 + b s + c) and what its
+#      sign means for a standing leg (z2 points DOWN: the ground pushes with F_z < 0, the leg yields);
+#   2. "pre-stressing": the robot's weight share per stance leg would sag the virtual spring by
+#      m g / (3 c) -- that is why the paper compensates gravity and lets the impedance see only deviations;
+#   3. how omega0 and D shape the Bode plot and the step response (overshoot, settling, bandwidth),
+#      checked against the closed-form second-order formulas;
+#   4. why the paper's omega0 = 0.89 1/s is either a very slow filter (literal reading, m = 1318 kg)
+#      or, with a stretched virtual time base as in OpenSHC, a 3.5 Hz impedance -- and why the sandbox
+#      runs it 3x stretched: the leg on its servo spring, with the force read one bus tick late and
+#      quantised, keeps a gain margin of 2 only up to that stretch (core/analysis/sensing.py);
+#   5. what one RK4 step per 38 Hz servo tick does to it, and at which rate it breaks.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/03_virtual_impedance.py --out results/tutorial_03   (four PNGs)
+# ```
 
-What you learn:
-  1. the impedance as a transfer function G(s) = dz/F_z = -1 / (m s^2 + b s + c) and what its
-     sign means for a standing leg (z2 points DOWN: the ground pushes with F_z < 0, the leg yields);
-  2. "pre-stressing": the robot's weight share per stance leg would sag the virtual spring by
-     m g / (3 c) -- that is why the paper compensates gravity and lets the impedance see only deviations;
-  3. how omega0 and D shape the Bode plot and the step response (overshoot, settling, bandwidth),
-     checked against the closed-form second-order formulas;
-  4. why the paper's omega0 = 0.89 1/s is either a very slow filter (literal reading, m = 1318 kg)
-     or, with a stretched virtual time base as in OpenSHC, a 3.5 Hz impedance -- and why the sandbox
-     runs it 3x stretched: the leg on its servo spring, with the force read one bus tick late and
-     quantised, keeps a gain margin of 2 only up to that stretch (core/analysis/sensing.py);
-  5. what one RK4 step per 38 Hz servo tick does to it, and at which rate it breaks.
-
-Run:  python tutorials/03_virtual_impedance.py --out results/tutorial_03   (four PNGs, a few seconds)
-"""
-
+# %%
 import argparse
 import math
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import control as ct  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
@@ -70,8 +75,7 @@ def fig_prestress(out):
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out / "03_prestress.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "03_prestress.png")
 
 
 def bode_and_step(out, name, title, impedances):
@@ -105,8 +109,7 @@ def bode_and_step(out, name, title, impedances):
         ax.legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
+    show(fig, out / name)
 
 
 def fig_discretisation(out):
@@ -138,52 +141,77 @@ def fig_discretisation(out):
     fig.suptitle(f"One RK4 step per tick, stretched reading (omega0 = {imp.omega0_effective_rad_s:.4g} rad/s): "
                  f"distorted by > 5 % below {dist:.1f} Hz, unstable below {stab:.1f} Hz", fontsize=11)
     fig.tight_layout()
-    fig.savefig(out / "03_discretisation.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "03_discretisation.png")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    out = Path(parser.parse_args().out)
-    out.mkdir(parents=True, exist_ok=True)
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--out", "/tmp/figures"]`.
 
-    # 1. The paper's numbers. eq. (20) fixes m = c / omega0^2.
-    paper_imp = ImpedanceModel.paper()
-    print(f"paper: c = {C:g} N/m, omega0 = {paper_imp.omega0_virtual_rad_s} 1/s, D = {paper_imp.damping_ratio} "
-          f"-> virtual mass m = {paper_imp.m_virtual_kg:.0f} kg, b = {paper_imp.b_virtual_n_s_per_m:.0f} N s/m")
-    print(f"poles {np.round(co.continuous_poles(paper_imp), 3)} rad/s; g = {GRAVITY_M_S2} m/s^2")
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-    fig_prestress(out)  # 2.
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 03 -- choosing the virtual impedance (eq. 20)")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+out = Path(tutorial_args(parser, ARGV).out)
+out.mkdir(parents=True, exist_ok=True)
 
-    # 3. Choosing omega0 at D = 0.7, then D at the stretched omega0 (22.25 rad/s, 3.5 Hz).
-    print("omega0 family (D = 0.7):")
-    bode_and_step(out, "03_omega0.png", "omega0 at D = 0.7: the literal 0.89 rad/s cannot follow a 1 Hz stride", [
-        (f"omega0 = {w:g} rad/s" + (" (paper, literal)" if w == 0.89 else " (paper x25)" if w == 22.25 else ""),
-         ImpedanceModel.from_natural(C, w, 0.7)) for w in (0.89, 4.45, 22.25, 60.0)])
-    print("damping family (omega0 = 22.25 rad/s):")
-    bode_and_step(out, "03_damping.png", "D at omega0 = 22.25 rad/s: low D rings, high D is slow", [
-        (f"D = {d:g}", ImpedanceModel.from_natural(C, 22.25, d)) for d in (0.2, 0.7, 1.0, 2.0)])
+# %% [markdown]
+# ## 1. The paper's numbers: eq. (20) fixes m = c / omega0^2
 
-    # 4. Three time bases, in two numbers each: the deflection after one stance, and the contact loop's
-    #    gain margin with the force-sensing chain (servo spring, bus delay, current quantum, friction).
-    for x in (1.0, DEFAULT_TIME_SCALE, OPENSHC_TIME_SCALE):
-        imp = ImpedanceModel.paper(x)
-        frac = co.deflection_at(imp, LOAD_N, 0.5) * C / LOAD_N
-        margin = sensing_analysis(imp, RATE_HZ, SensingChain(), LOAD_N).gain_margin
-        print(f"time scale {x:>4g}: omega0 = {imp.omega0_effective_rad_s:6.2f} rad/s, settles in "
-              f"{co.step_figures(imp, LOAD_N).settling_time_s:5.2f} s, reaches {100 * frac:3.0f} % of the sag "
-              f"in one 0.5 s stance; 1 Hz stride / bandwidth = {2 * math.pi / co.bandwidth_rad_s(imp):.2f}; "
-              f"contact-loop gain margin {margin:.2f}")
+# %%
+paper_imp = ImpedanceModel.paper()
+print(f"paper: c = {C:g} N/m, omega0 = {paper_imp.omega0_virtual_rad_s} 1/s, D = {paper_imp.damping_ratio} "
+      f"-> virtual mass m = {paper_imp.m_virtual_kg:.0f} kg, b = {paper_imp.b_virtual_n_s_per_m:.0f} N s/m")
+print(f"poles {np.round(co.continuous_poles(paper_imp), 3)} rad/s; g = {GRAVITY_M_S2} m/s^2")
 
-    fig_discretisation(out)  # 5.
-    print(f"wrote {sorted(p.name for p in out.glob('03_*.png'))} to {out}")
+# %% [markdown]
+# ## 2. Pre-stressing: the weight share would sag the virtual spring
 
+# %%
+fig_prestress(out)
 
-if __name__ == "__main__":
-    main()
+# %% [markdown]
+# ## 3. Choosing omega0 at D = 0.7, then D at the stretched omega0 (22.25 rad/s, 3.5 Hz)
 
-# EXERCISE
+# %%
+print("omega0 family (D = 0.7):")
+bode_and_step(out, "03_omega0.png", "omega0 at D = 0.7: the literal 0.89 rad/s cannot follow a 1 Hz stride", [
+    (f"omega0 = {w:g} rad/s" + (" (paper, literal)" if w == 0.89 else " (paper x25)" if w == 22.25 else ""),
+     ImpedanceModel.from_natural(C, w, 0.7)) for w in (0.89, 4.45, 22.25, 60.0)])
+
+# %%
+print("damping family (omega0 = 22.25 rad/s):")
+bode_and_step(out, "03_damping.png", "D at omega0 = 22.25 rad/s: low D rings, high D is slow", [
+    (f"D = {d:g}", ImpedanceModel.from_natural(C, 22.25, d)) for d in (0.2, 0.7, 1.0, 2.0)])
+
+# %% [markdown]
+# ## 4. Three time bases, in two numbers each
+# The deflection after one stance, and the contact loop's gain margin with the force-sensing chain (servo
+# spring, bus delay, current quantum, friction).
+
+# %%
+for x in (1.0, DEFAULT_TIME_SCALE, OPENSHC_TIME_SCALE):
+    imp = ImpedanceModel.paper(x)
+    frac = co.deflection_at(imp, LOAD_N, 0.5) * C / LOAD_N
+    margin = sensing_analysis(imp, RATE_HZ, SensingChain(), LOAD_N).gain_margin
+    print(f"time scale {x:>4g}: omega0 = {imp.omega0_effective_rad_s:6.2f} rad/s, settles in "
+          f"{co.step_figures(imp, LOAD_N).settling_time_s:5.2f} s, reaches {100 * frac:3.0f} % of the sag "
+          f"in one 0.5 s stance; 1 Hz stride / bandwidth = {2 * math.pi / co.bandwidth_rad_s(imp):.2f}; "
+          f"contact-loop gain margin {margin:.2f}")
+
+# %% [markdown]
+# ## 5. One RK4 step per 38 Hz servo tick, and the rate where it breaks
+
+# %%
+fig_discretisation(out)
+print(f"wrote {sorted(p.name for p in out.glob('03_*.png'))} to {out}")
+
+# %% [markdown]
+# ## Exercise
 # Keep c = 1044 N/m. Find omega0 (real time) and D such that, in a 1 Hz tripod gait,
 #   (a) a touchdown load step reaches at least 90 % of its static deflection within the 0.5 s stance,
 #   (b) the overshoot stays below 5 %, and

@@ -1,30 +1,35 @@
-"""Tutorial 04 -- walking in simulation: one scenario, two leg controllers, and what the numbers mean.
+# %% [markdown]
+# # Tutorial 04 -- walking in simulation: one scenario, two leg controllers, and what the numbers mean
+#
+# What you learn:
+#   1. a scenario file (scenarios/flat.yaml) describes one repeatable run; overrides such as
+#      "controller.leg=impedance" change one key and are validated exactly like the file;
+#   2. run_scenario() simulates it headless and returns a RunResult: a status, the time series
+#      (one row per 38 Hz control tick, see ARCHITECTURE.md) and the metrics of section IV-A;
+#   3. reading the metrics: distance, velocity, electrical power, cost of transport (eq. 22, checked
+#      by hand from the series), roll/pitch variance -- over the whole run and over the steady part
+#      only (the command ramps up and down for 1 s at both ends);
+#   4. the plots: body roll and pitch over time, and the foot heights in the world (what the ground
+#      sees) and in the body frame (what the robot's own joint encoders see): with impedance control
+#      the stance feet yield, so the body frame view is no longer flat;
+#   5. how close this is to the paper's flat-terrain experiment (table IV) -- and why it differs.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/04_walking_in_simulation.py --out results/tutorial_04   (four PNGs)
+#       add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
+# The same from a shell:  weaver run flat --duration 10 --controller impedance --out results/run/flat_imp
+# ```
 
-What you learn:
-  1. a scenario file (scenarios/flat.yaml) describes one repeatable run; overrides such as
-     "controller.leg=impedance" change one key and are validated exactly like the file;
-  2. run_scenario() simulates it headless and returns a RunResult: a status, the time series
-     (one row per 38 Hz control tick, see ARCHITECTURE.md) and the metrics of section IV-A;
-  3. reading the metrics: distance, velocity, electrical power, cost of transport (eq. 22, checked
-     by hand from the series), roll/pitch variance -- over the whole run and over the steady part
-     only (the command ramps up and down for 1 s at both ends);
-  4. the plots: body roll and pitch over time, and the foot heights in the world (what the ground
-     sees) and in the body frame (what the robot's own joint encoders see): with impedance control
-     the stance feet yield, so the body frame view is no longer flat;
-  5. how close this is to the paper's flat-terrain experiment (table IV) -- and why it differs.
-
-Run:  python tutorials/04_walking_in_simulation.py --out results/tutorial_04   (four PNGs, ~10 s)
-      add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
-The same from a shell:  weaver run flat --duration 10 --controller impedance --out results/run/flat_imp
-"""
-
+# %%
 import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -96,8 +101,9 @@ def print_metrics(whole, steady):
         print(f"{label:20s}{cells}{ref:>22s}")
 
 
-def fig_foot_heights(results, out, window):
-    """4. Foot heights of the left tripod's front leg and the right front leg, two views, both controllers."""
+def fig_foot_heights(results, out, window, raised):
+    """4. Foot heights of the left tripod's front leg and the right front leg, two views, both controllers;
+    ``raised``: controller -> swings the obstacle reflex raised (count_raised_swings), named in the caption."""
     legs = (0, 3)  # front_left (leg 1) and front_right (leg 4): they are in different tripods
     fig, axes = plt.subplots(2, 2, figsize=(13, 6.5), sharex=True)
     for col, leg in enumerate(CONTROLLERS):
@@ -122,10 +128,16 @@ def fig_foot_heights(results, out, window):
     axes[1, 0].sharey(axes[1, 1])
     fig.suptitle("Foot heights. Top: world (0 = on the floor). Bottom: body frame from FK, thick = in contact.\n"
                  "Position control keeps stance feet on one line under the body; impedance lets them yield a few mm.\n"
-                 "The taller impedance swings are the obstacle reflex firing (see the printout)", fontsize=11)
+                 + reflex_caption(raised["impedance"]), fontsize=11)
     fig.tight_layout()
-    fig.savefig(out / "04_foot_heights.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "04_foot_heights.png")
+
+
+def reflex_caption(raised):
+    """The caption's last line: what this run's impedance swings show about the obstacle reflex."""
+    if raised:
+        return f"The taller impedance swings are the obstacle reflex firing ({raised} raised swings, see the printout)"
+    return "The obstacle reflex never fired: no impedance swing rose above the step height (see the printout)"
 
 
 def count_raised_swings(series, step_height_m):
@@ -154,64 +166,97 @@ def fig_power(results, out, steady):
     ax_v.set_xlabel("time (s)")
     fig.suptitle("Power drawn from the 14.8 V supply and the body's forward velocity (1 s ramps at both ends)")
     fig.tight_layout()
-    fig.savefig(out / "04_power_velocity.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "04_power_velocity.png")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    parser.add_argument("--quick", action="store_true",
-                        help="every step with half-length runs, in about two thirds of the time (what the test suite "
-                             "runs); the numbers then mean little")
-    args = parser.parse_args()
-    scope = QUICK if args.quick else FULL
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`, `--quick`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--quick"]`.
 
-    results = {leg: run(leg, scope) for leg in CONTROLLERS}
-    print("series:", ", ".join(f"{k}{tuple(v.shape)}" for k, v in results["position"].series.items()))
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-    # 3. result.metrics covers the whole run; summarize(window=...) the steady part only.
-    whole = {leg: r.metrics for leg, r in results.items()}
-    steady = {leg: mt.summarize(r.series, window=scope.steady) for leg, r in results.items()}
-    for leg, r in results.items():
-        print(leg)
-        check_cot_by_hand(r.series, r.metrics)
-    print_metrics(whole, steady)
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 04 -- walking in simulation: one scenario, two leg controllers")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+parser.add_argument("--quick", action="store_true",
+                    help="every step with half-length runs, in about two thirds of the time (what the test suite "
+                         "runs); the numbers then mean little")
+args = tutorial_args(parser, ARGV)
+scope = QUICK if args.quick else FULL
+out = Path(args.out)
+out.mkdir(parents=True, exist_ok=True)
 
-    # 4. The library's plots take {label: [series, ...]} groups, so several runs share one figure.
-    groups = {leg: [r.series] for leg, r in results.items()}
-    plots.plot_roll_pitch(groups, out / "04_roll_pitch.png", title="Flat floor: body roll and pitch (ground truth)")
-    # Both stay within a few tenths of a degree: on a flat floor there is nothing to stabilise, so a variance
-    # reduction S_i (eq. 23) between these two runs says little. Tutorial 06 measures it on rubble.
-    fig_foot_heights(results, out, scope.foot_window_s)
-    for leg, r in results.items():
-        raised, n = count_raised_swings(r.series, r.scenario.gait.step_height_m)
-        step_cm = 100 * r.scenario.gait.step_height_m
-        print(f"{leg}: {raised} of {n} swings raised above the {step_cm:.0f} cm step height")
-    # On a flat floor the reflex has nothing to detect: it fires at lift-off, when the foot still carries its
-    # stance load and pushes sideways (a tuning issue: see exercise (c)).
-    fig_power(results, out, scope.steady)
-    # 5. The steady-state numbers beside table IV (open diamonds).
-    plots.plot_metric_comparison({leg: [steady[leg]] for leg in CONTROLLERS}, out / "04_vs_table_iv.png",
-                                 paper=PAPER_TABLE_IV, title="Flat floor, steady part: sandbox (1 run) vs table IV")
-    # Compare honestly: ratios of the steady-state sandbox numbers to table IV.
-    for leg in CONTROLLERS:
-        ratios = ", ".join(f"{k} x{steady[leg][k] / PAPER_TABLE_IV[leg][k][0]:.2f}" for k in PAPER_TABLE_IV[leg])
-        print(f"sandbox / paper, {leg}: {ratios}")
-    d_cot = 100 * (steady["impedance"]["cot"] / steady["position"]["cot"] - 1)
-    print(f"impedance vs position CoT: {d_cot:+.0f} % here, {100 * (18.1 / 15.2 - 1):+.0f} % in table IV.")
-    print("The simulated robot draws about two thirds of the measured power: what the real one loses beyond the servo "
-          "model\n(the paper: 'heat dissipated by the robot and other losses like friction') is missing here; and the "
-          "paper's operator drove by joystick, not at exactly 0.1 m/s.")
-    print(f"wrote {sorted(p.name for p in out.glob('04_*.png'))} to {out}")
+# %% [markdown]
+# ## 1.-2. Run the flat scenario with each leg controller
 
+# %%
+results = {leg: run(leg, scope) for leg in CONTROLLERS}
+print("series:", ", ".join(f"{k}{tuple(v.shape)}" for k, v in results["position"].series.items()))
 
-if __name__ == "__main__":
-    main()
+# %% [markdown]
+# ## 3. The metrics: `result.metrics` covers the whole run; `summarize(window=...)` the steady part only
 
-# EXERCISE
+# %%
+whole = {leg: r.metrics for leg, r in results.items()}
+steady = {leg: mt.summarize(r.series, window=scope.steady) for leg, r in results.items()}
+for leg, r in results.items():
+    print(leg)
+    check_cot_by_hand(r.series, r.metrics)
+print_metrics(whole, steady)
+
+# %% [markdown]
+# ## 4. The plots
+# The library's plots take `{label: [series, ...]}` groups, so several runs share one figure. Both controllers
+# stay within a few tenths of a degree: on a flat floor there is nothing to stabilise, so a variance reduction
+# S_i (eq. 23) between these two runs says little. Tutorial 06 measures it on rubble.
+
+# %%
+groups = {leg: [r.series] for leg, r in results.items()}
+show(plots.plot_roll_pitch(groups, title="Flat floor: body roll and pitch (ground truth)"), out / "04_roll_pitch.png",
+     dpi=120)
+
+# %% [markdown]
+# Foot heights in the world and in the body frame, and how many swings the impedance plug-in's obstacle reflex
+# raised above the gait's step height.
+
+# %%
+raised = {}
+for leg, r in results.items():
+    raised[leg], n = count_raised_swings(r.series, r.scenario.gait.step_height_m)
+    step_cm = 100 * r.scenario.gait.step_height_m
+    print(f"{leg}: {raised[leg]} of {n} swings raised above the {step_cm:.0f} cm step height")
+fig_foot_heights(results, out, scope.foot_window_s, raised)
+
+# %% [markdown]
+# On a flat floor the reflex has nothing to detect, and in this run it stays silent (the printout and the
+# caption say how many swings it raised). If a stiffer spring or another threshold makes it fire here, it fires
+# at lift-off, when the foot still carries its stance load and pushes sideways (see exercise (c)).
+
+# %%
+fig_power(results, out, scope.steady)
+
+# %% [markdown]
+# ## 5. The steady-state numbers beside table IV (open diamonds), and their ratios
+
+# %%
+show(plots.plot_metric_comparison({leg: [steady[leg]] for leg in CONTROLLERS}, paper=PAPER_TABLE_IV,
+                                  title="Flat floor, steady part: sandbox (1 run) vs table IV"),
+     out / "04_vs_table_iv.png", dpi=120)
+for leg in CONTROLLERS:
+    ratios = ", ".join(f"{k} x{steady[leg][k] / PAPER_TABLE_IV[leg][k][0]:.2f}" for k in PAPER_TABLE_IV[leg])
+    print(f"sandbox / paper, {leg}: {ratios}")
+d_cot = 100 * (steady["impedance"]["cot"] / steady["position"]["cot"] - 1)
+print(f"impedance vs position CoT: {d_cot:+.0f} % here, {100 * (18.1 / 15.2 - 1):+.0f} % in table IV.")
+print("The simulated robot draws about two thirds of the measured power: what the real one loses beyond the servo "
+      "model\n(the paper: 'heat dissipated by the robot and other losses like friction') is missing here; and the "
+      "paper's operator drove by joystick, not at exactly 0.1 m/s.")
+print(f"wrote {sorted(p.name for p in out.glob('04_*.png'))} to {out}")
+
+# %% [markdown]
+# ## Exercise
 # (a) Run both controllers on scenarios/rubble.yaml instead of flat (load_scenario("rubble", [...]),
 #     keep duration_s short, e.g. 12). Which controller now has the smaller roll/pitch variance, and by how
 #     much (eq. 23: metrics.variance_reduction_pct(imp_roll, pos_roll))?
@@ -219,7 +264,8 @@ if __name__ == "__main__":
 #     due to impact forces". Make the virtual spring softer ("controller.leg_params.c_virt_n_per_m=500") and
 #     stiffer (3000): how do the body-frame foot heights and the CoT change? Which stiffness would you pick
 #     for a flat floor, and which for rubble (see the paper's discussion)?
-# (c) The printout shows swings raised by the obstacle reflex on a floor without obstacles. Switch the reflex
-#     off ("controller.leg_params.obstacle_force_threshold_n=1000"): how many watts did it cost? Look at
-#     weaver_sandbox/core/controllers/impedance.py: at which swing_progress does it fire, and why is the tangential
-#     foot force above 10 N there? Propose a better detection rule (then try it in tutorial 07's plug-in).
+# (c) The printout counts the swings the obstacle reflex raised on a floor without obstacles (none at the paper's
+#     setting). Lower its threshold ("controller.leg_params.obstacle_force_threshold_n", 10 N by default) until
+#     it fires: how many watts do the raised swings cost? Look at weaver_sandbox/core/controllers/impedance.py:
+#     at which swing_progress does it fire, and what tangential force does a foot that just lifted off still carry?
+#     Propose a better detection rule (then try it in tutorial 07's plug-in).

@@ -1,31 +1,36 @@
-"""Tutorial 05 -- inclination control (section III-A, eqs. 15-19) on slopes of any heading.
+# %% [markdown]
+# # Tutorial 05 -- inclination control (section III-A, eqs. 15-19) on slopes of any heading
+#
+# What you learn:
+#   1. how to put the robot on a slope that rises ahead of it, to its left or behind it (scenario key
+#      terrain.heading_deg, relative to the robot's start heading) -- and why the paper needs both control
+#      angles delta_d and beta_d for that (LAURON V's single angle handles only the first case);
+#   2. tarsus alignment: the angle between each tarsus link and world vertical, computed from the recorded
+#      joint angles (forward kinematics) and the body attitude; without inclination control the tarsus is
+#      fixed to the body and tilts with it, with it the tarsus stays vertical (eq. 19 + the IK of II-B);
+#   3. body pose shift, eq. 16: the body turns back toward level by k_1 = 0.35 of the slope, so its attitude is
+#      (1 - k_1) times the slope's; eq. 17: its centre moves uphill toward the vertical above the feet;
+#   4. comparing measured time series with the equations' predictions, number by number.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/05_inclination_control.py --out results/tutorial_05   (four PNGs)
+#       add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
+# The same run from a shell, e.g. slope rising to the left, inclination off:
+#       weaver run incline_static --controller position --no-inclination --set terrain.angle_deg=15 \
+#           --set terrain.heading_deg=90 --set command.forward_mps=0.05 --duration 8
+# ```
 
-What you learn:
-  1. how to put the robot on a slope that rises ahead of it, to its left or behind it (scenario key
-     terrain.heading_deg, relative to the robot's start heading) -- and why the paper needs both control
-     angles delta_d and beta_d for that (LAURON V's single angle handles only the first case);
-  2. tarsus alignment: the angle between each tarsus link and world vertical, computed from the recorded
-     joint angles (forward kinematics) and the body attitude; without inclination control the tarsus is
-     fixed to the body and tilts with it, with it the tarsus stays vertical (eq. 19 + the IK of II-B);
-  3. body pose shift, eq. 16: the body turns back toward level by k_1 = 0.35 of the slope, so its attitude is
-     (1 - k_1) times the slope's; eq. 17: its centre moves uphill toward the vertical above the feet;
-  4. comparing measured time series with the equations' predictions, number by number.
-
-Run:  python tutorials/05_inclination_control.py --out results/tutorial_05   (four PNGs, ~25 s)
-      add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
-The same run from a shell, e.g. slope rising to the left, inclination off:
-      weaver run incline_static --controller position --no-inclination --set terrain.angle_deg=15 \
-          --set terrain.heading_deg=90 --set command.forward_mps=0.05 --duration 8
-"""
-
+# %%
 import argparse
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -117,8 +122,7 @@ def fig_tarsus(runs, out):
     axes[0].legend(fontsize=8, loc="center right")
     fig.suptitle(f"Tarsus alignment on a {SLOPE_DEG:g} deg slope: line = mean of six legs, band = min..max")
     fig.tight_layout()
-    fig.savefig(out / "05_tarsus_alignment.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "05_tarsus_alignment.png")
 
 
 def fig_body_pose(runs, out):
@@ -143,8 +147,7 @@ def fig_body_pose(runs, out):
     fig.suptitle(f"Body attitude on a {SLOPE_DEG:g} deg slope. Dotted: prediction -- off: the body lies parallel to "
                  f"the ground; on (eq. 16): (1 - k_1) x the slope, k_1 = {K.k_p1:g}")
     fig.tight_layout()
-    fig.savefig(out / "05_body_pose.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "05_body_pose.png")
 
 
 def fig_body_shift(runs, out, settled_s):
@@ -169,8 +172,7 @@ def fig_body_shift(runs, out, settled_s):
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
-    fig.savefig(out / "05_body_shift.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "05_body_shift.png")
 
 
 def fig_legs(runs, out, t_pick_s):
@@ -211,55 +213,77 @@ def fig_legs(runs, out, t_pick_s):
     fig.suptitle(f"Legs in the world at t = {t_pick_s:g} s, like the paper's fig. 8 (blue: body, coloured: tarsus "
                  "links, black: near legs, grey: far legs)")
     fig.tight_layout()
-    fig.savefig(out / "05_legs_on_slope.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "05_legs_on_slope.png")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    parser.add_argument("--quick", action="store_true",
-                        help="every step with half-length runs, in a little over half the time (what the test suite "
-                             "runs); the numbers then mean little")
-    args = parser.parse_args()
-    scope = QUICK if args.quick else FULL
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`, `--quick`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--quick"]`.
 
-    runs = {}
-    for hd in HEADINGS_DEG:
-        for inc in (False, True):
-            runs[hd, inc] = run_scenario(scenario(hd, inc, scope))
-            print(f"heading {hd:3d} deg, inclination {'on ' if inc else 'off'}: {runs[hd, inc].status}, "
-                  f"{runs[hd, inc].wall_time_s:.1f} s wall")
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-    # 2.-3. The numbers: measured (mean after scope.settled_s) against the predictions.
-    print(f"\n{'heading':>8s} {'incl.':>5s} {'tarsus (deg)':>13s} {'roll meas/pred':>15s} {'pitch meas/pred':>16s} "
-          f"{'shift cm':>9s} {'power W':>8s} {'CoT':>6s}")
-    for (hd, inc), r in runs.items():
-        s = r.series
-        late = s["t_s"] > scope.settled_s
-        roll, pitch = np.degrees(s["body_rpy_rad"][late, :2]).mean(axis=0)
-        g_roll, g_pitch = slope_attitude_deg(hd)
-        k_r, k_p = (K.k_r1, K.k_p1) if inc else (0.0, 0.0)
-        print(f"{hd:8d} {'on' if inc else 'off':>5s} {tarsus_angle_to_vertical_deg(s)[late].mean():13.1f} "
-              f"{roll:7.1f}/{(1 - k_r) * g_roll:<7.1f} {pitch:8.1f}/{(1 - k_p) * g_pitch:<7.1f} "
-              f"{100 * uphill_offset_m(s, hd)[late].mean():9.1f} {r.metrics['mean_power_w']:8.1f} "
-              f"{float(r.metrics['cot']):6.1f}")
-    print(f"(CoT over {scope.duration_s:g} s at 5 cm/s is high and, walking across or downhill, not the paper's "
-          "uphill case: tutorial 06 does table V.)")
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 05 -- inclination control on slopes of any heading")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+parser.add_argument("--quick", action="store_true",
+                    help="every step with half-length runs, in a little over half the time (what the test suite "
+                         "runs); the numbers then mean little")
+args = tutorial_args(parser, ARGV)
+scope = QUICK if args.quick else FULL
+out = Path(args.out)
+out.mkdir(parents=True, exist_ok=True)
 
-    fig_tarsus(runs, out)
-    fig_body_pose(runs, out)
-    fig_body_shift(runs, out, scope.settled_s)
-    fig_legs(runs, out, scope.pick_s)
-    print(f"wrote {sorted(p.name for p in out.glob('05_*.png'))} to {out}")
+# %% [markdown]
+# ## 1. Three slope headings, inclination control off and on
 
+# %%
+runs = {}
+for hd in HEADINGS_DEG:
+    for inc in (False, True):
+        runs[hd, inc] = run_scenario(scenario(hd, inc, scope))
+        print(f"heading {hd:3d} deg, inclination {'on ' if inc else 'off'}: {runs[hd, inc].status}, "
+              f"{runs[hd, inc].wall_time_s:.1f} s wall")
 
-if __name__ == "__main__":
-    main()
+# %% [markdown]
+# ## 2.-3. The numbers: measured (mean after `scope.settled_s`) against the predictions
 
-# EXERCISE
+# %%
+print(f"\n{'heading':>8s} {'incl.':>5s} {'tarsus (deg)':>13s} {'roll meas/pred':>15s} {'pitch meas/pred':>16s} "
+      f"{'shift cm':>9s} {'power W':>8s} {'CoT':>6s}")
+for (hd, inc), r in runs.items():
+    s = r.series
+    late = s["t_s"] > scope.settled_s
+    roll, pitch = np.degrees(s["body_rpy_rad"][late, :2]).mean(axis=0)
+    g_roll, g_pitch = slope_attitude_deg(hd)
+    k_r, k_p = (K.k_r1, K.k_p1) if inc else (0.0, 0.0)
+    print(f"{hd:8d} {'on' if inc else 'off':>5s} {tarsus_angle_to_vertical_deg(s)[late].mean():13.1f} "
+          f"{roll:7.1f}/{(1 - k_r) * g_roll:<7.1f} {pitch:8.1f}/{(1 - k_p) * g_pitch:<7.1f} "
+          f"{100 * uphill_offset_m(s, hd)[late].mean():9.1f} {r.metrics['mean_power_w']:8.1f} "
+          f"{float(r.metrics['cot']):6.1f}")
+print(f"(CoT over {scope.duration_s:g} s at 5 cm/s is high and, walking across or downhill, not the paper's "
+      "uphill case: tutorial 06 does table V.)")
+
+# %% [markdown]
+# ## 4. The figures: tarsus alignment, body pose against eq. 16, body shift against eq. 17, the legs on the slope
+
+# %%
+fig_tarsus(runs, out)
+
+# %%
+fig_body_pose(runs, out)
+
+# %%
+fig_body_shift(runs, out, scope.settled_s)
+
+# %%
+fig_legs(runs, out, scope.pick_s)
+print(f"wrote {sorted(p.name for p in out.glob('05_*.png'))} to {out}")
+
+# %% [markdown]
+# ## Exercise
 # (a) Put the slope on the diagonal (heading 45 deg). Now both roll and pitch change: are the two parts still
 #     (1 - k_1) times the slope's roll and pitch? Which rotation does the plug-in use for a diagonal slope,
 #     and why not the paper's product Rot_y Rot_x (read weaver_sandbox/core/controllers/inclination.py)?

@@ -1,29 +1,34 @@
-"""Tutorial 06 -- cost of transport and stability from real (short) runs; one row of table V.
+# %% [markdown]
+# # Tutorial 06 -- cost of transport and stability from real (short) runs; one row of table V
+#
+# What you learn:
+#   1. the cost of transport CoT = U I / (m g v) (eq. 22) as one number per run and as a sliding-window
+#      signal, and why it shoots to infinity whenever the robot stands still;
+#   2. reproducing the 10 deg row of table V (walking up): position control only vs impedance + inclination
+#      control, a few runs each, with the paper's numbers beside -- and an honest list of the differences;
+#   3. the percentage reduction of variance S_i (eq. 23), the paper's new stability criterion, between
+#      the two controllers on a field of wooden blocks (like the testbed's segment A), pooled over a few
+#      runs, together with the phase planes of fig. 13;
+#   4. the proprioceptive roughness R_a (centre-line average of the stance feet heights from forward
+#      kinematics) and what it really measures: blocks, but also a plain slope;
+#   5. the Normalized Energy Stability Margin (NESM, Hirose 2001) per tick: how much energy a push must
+#      add to tip the robot over, and whether the inclination controller's body shift raises it.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/06_cost_of_transport_and_stability.py --out results/tutorial_06   (four PNGs)
+#       add --quick: every step, fewer seeds, shorter runs (what the tests run; the numbers then mean little)
+# ```
 
-What you learn:
-  1. the cost of transport CoT = U I / (m g v) (eq. 22) as one number per run and as a sliding-window
-     signal, and why it shoots to infinity whenever the robot stands still;
-  2. reproducing the 10 deg row of table V (walking up): position control only vs impedance + inclination
-     control, a few runs each, with the paper's numbers beside -- and an honest list of the differences;
-  3. the percentage reduction of variance S_i (eq. 23), the paper's new stability criterion, between
-     the two controllers on a field of wooden blocks (like the testbed's segment A), pooled over a few
-     runs, together with the phase planes of fig. 13;
-  4. the proprioceptive roughness R_a (centre-line average of the stance feet heights from forward
-     kinematics) and what it really measures: blocks, but also a plain slope;
-  5. the Normalized Energy Stability Margin (NESM, Hirose 2001) per tick: how much energy a push must
-     add to tip the robot over, and whether the inclination controller's body shift raises it.
-
-Run:  python tutorials/06_cost_of_transport_and_stability.py --out results/tutorial_06   (four PNGs, ~40 s)
-      add --quick for a first look: every step, fewer seeds, shorter runs (what the tests run; the numbers mean little)
-"""
-
+# %%
 import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -133,8 +138,7 @@ def fig_cot_over_time(slope, out, steady_window):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=3, loc="upper center")
     fig.tight_layout()
-    fig.savefig(out / "06_cot_over_time.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "06_cot_over_time.png")
 
 
 def ra_and_nesm(series):
@@ -184,74 +188,105 @@ def fig_roughness_nesm(slope, blocks, out):
                  "gravity-aligned frame).\nNESM jumps up while all six feet touch (tripod switch) and drops to 0 when "
                  "fewer than three feet carry the robot.", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out / "06_roughness_nesm.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "06_roughness_nesm.png")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    parser.add_argument("--quick", action="store_true",
-                        help="every step with fewer seeds and shorter runs, in under half the time (what the "
-                             "test suite runs); the numbers then mean little")
-    args = parser.parse_args()
-    scope = QUICK if args.quick else FULL
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`, `--quick`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--quick"]`.
 
-    # 2. Table V, 10 deg: a few seeds per controller on the slope.
-    slope = {label: [slope_run(leg, inc, seed, scope.slope_s) for seed in scope.seeds]
-             for label, leg, inc in CONTROLLERS}
-    steady = {label: [mt.summarize(r.series, window=scope.steady) for r in runs] for label, runs in slope.items()}
-    for label, runs in slope.items():
-        print(f"{label}: {[r.status for r in runs]}, {sum(r.wall_time_s for r in runs):.1f} s wall")
-    print_table_v(steady, scope)
-    # Table V has only the CoT; power and velocity are in the printout above (they differ by a few %).
-    plots.plot_metric_comparison(steady, out / "06_table_v_10deg.png", paper=PAPER_TABLE_V_10, metrics=("cot",),
-                                 title="Table V, 10 deg walking up:\nsandbox (steady part) vs paper")
-    fig_cot_over_time(slope, out, scope.steady)
-    # 5. The mean NESM mixes two situations: the short six-feet moments (high margin) and the tripod stances
-    # (three feet, the low margin that matters). Judge the body shift of eq. 17 by the tripod stances.
-    for label, runs in slope.items():
-        _, nesm = ra_and_nesm(runs[0].series)
-        tripod = runs[0].series["contact"].sum(axis=1) == 3
-        print(f"10 deg slope, {label:24s}: NESM mean {100 * nesm.mean():.1f} cm, median in tripod stance "
-              f"{100 * np.median(nesm[tripod]):.1f} cm")
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-    # 3. S_i on blocks: eq. 23 with position control as the "unstabilised" reference, each group's roll and
-    # pitch samples pooled over its runs (the paper pools 15 impedance runs against one position run).
-    blocks = {label: [blocks_run(leg, inc, seed, scope.blocks_s) for seed in scope.blocks_seeds]
-              for label, leg, inc in CONTROLLERS}
-    series = {label: [r.series for r in runs] for label, runs in blocks.items()}
-    s_i = mt.variance_reduction_runs(series["impedance + inclination"], series["position only"],
-                                     window=scope.blocks_window)
-    wall = sum(r.wall_time_s for runs in blocks.values() for r in runs)
-    print(f"\nblocks ({len(scope.blocks_seeds)} layouts x {scope.blocks_s:g} s per controller, {wall:.1f} s wall): "
-          f"S_roll = {s_i['s_roll_pct']:.0f} %, S_pitch = {s_i['s_pitch_pct']:.0f} %")
-    for seg, (r_, p_) in PAPER_S.items():
-        print(f"  paper, testbed {seg}: S_roll = {r_:.1f} %, S_pitch = {p_:.1f} % (much rougher ground, 15 runs)")
-    for label, runs in blocks.items():
-        ms = [mt.summarize(r.series, window=scope.blocks_window) for r in runs]
-        mean = {k: np.mean([m[k] for m in ms]) for k in ("cot", "roll_var_rad2", "pitch_var_rad2", "roughness_ra_m",
-                                                          "nesm_mean_m")}
-        std_deg = {k: np.degrees(np.sqrt(mean[f"{k}_var_rad2"])) for k in ("roll", "pitch")}
-        print(f"  {label:25s} CoT {mean['cot']:5.1f}  roll std {std_deg['roll']:.2f} deg  pitch std "
-              f"{std_deg['pitch']:.2f} deg  R_a {100 * mean['roughness_ra_m']:.2f} cm  "
-              f"NESM {100 * mean['nesm_mean_m']:.1f} cm")
-    print("  Not the same ground: these blocks are 0.5-4 cm high, segment A's reach 113 % of the body height "
-          "(exercise (d)).")
-    plots.plot_phase_planes({label: series[label][:1] for label in series}, out / "06_phase_planes_blocks.png",
-                            title=f"Blocks (first layout): roll and pitch phase planes like fig. 13; pooled over "
-                                  f"{len(scope.blocks_seeds)} layouts S_roll = {s_i['s_roll_pct']:.0f} %, "
-                                  f"S_pitch = {s_i['s_pitch_pct']:.0f} %")
-    fig_roughness_nesm(slope, blocks, out)
-    print(f"wrote {sorted(p.name for p in out.glob('06_*.png'))} to {out}")
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 06 -- cost of transport and stability; one row of table V")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+parser.add_argument("--quick", action="store_true",
+                    help="every step with fewer seeds and shorter runs, in under half the time (what the "
+                         "test suite runs); the numbers then mean little")
+args = tutorial_args(parser, ARGV)
+scope = QUICK if args.quick else FULL
+out = Path(args.out)
+out.mkdir(parents=True, exist_ok=True)
 
+# %% [markdown]
+# ## 2. Table V, 10 deg: a few seeds per controller on the slope
+# Table V has only the CoT; power and velocity are in the printout (they differ by a few %).
 
-if __name__ == "__main__":
-    main()
+# %%
+slope = {label: [slope_run(leg, inc, seed, scope.slope_s) for seed in scope.seeds]
+         for label, leg, inc in CONTROLLERS}
+steady = {label: [mt.summarize(r.series, window=scope.steady) for r in runs] for label, runs in slope.items()}
+for label, runs in slope.items():
+    print(f"{label}: {[r.status for r in runs]}, {sum(r.wall_time_s for r in runs):.1f} s wall")
+print_table_v(steady, scope)
+show(plots.plot_metric_comparison(steady, paper=PAPER_TABLE_V_10, metrics=("cot",),
+                                  title="Table V, 10 deg walking up:\nsandbox (steady part) vs paper"),
+     out / "06_table_v_10deg.png", dpi=120)
 
-# EXERCISE
+# %% [markdown]
+# ## 1. CoT over a sliding window
+
+# %%
+fig_cot_over_time(slope, out, scope.steady)
+
+# %% [markdown]
+# ## 5. NESM on the slope
+# The mean NESM mixes two situations: the short six-feet moments (high margin) and the tripod stances (three
+# feet, the low margin that matters). Judge the body shift of eq. 17 by the tripod stances.
+
+# %%
+for label, runs in slope.items():
+    _, nesm = ra_and_nesm(runs[0].series)
+    tripod = runs[0].series["contact"].sum(axis=1) == 3
+    print(f"10 deg slope, {label:24s}: NESM mean {100 * nesm.mean():.1f} cm, median in tripod stance "
+          f"{100 * np.median(nesm[tripod]):.1f} cm")
+
+# %% [markdown]
+# ## 3. S_i on blocks
+# Eq. 23 with position control as the "unstabilised" reference, each group's roll and pitch samples pooled over
+# its runs (the paper pools 15 impedance runs against one position run).
+
+# %%
+blocks = {label: [blocks_run(leg, inc, seed, scope.blocks_s) for seed in scope.blocks_seeds]
+          for label, leg, inc in CONTROLLERS}
+series = {label: [r.series for r in runs] for label, runs in blocks.items()}
+s_i = mt.variance_reduction_runs(series["impedance + inclination"], series["position only"],
+                                 window=scope.blocks_window)
+wall = sum(r.wall_time_s for runs in blocks.values() for r in runs)
+print(f"\nblocks ({len(scope.blocks_seeds)} layouts x {scope.blocks_s:g} s per controller, {wall:.1f} s wall): "
+      f"S_roll = {s_i['s_roll_pct']:.0f} %, S_pitch = {s_i['s_pitch_pct']:.0f} %")
+for seg, (r_, p_) in PAPER_S.items():
+    print(f"  paper, testbed {seg}: S_roll = {r_:.1f} %, S_pitch = {p_:.1f} % (much rougher ground, 15 runs)")
+for label, runs in blocks.items():
+    ms = [mt.summarize(r.series, window=scope.blocks_window) for r in runs]
+    mean = {k: np.mean([m[k] for m in ms]) for k in ("cot", "roll_var_rad2", "pitch_var_rad2", "roughness_ra_m",
+                                                      "nesm_mean_m")}
+    std_deg = {k: np.degrees(np.sqrt(mean[f"{k}_var_rad2"])) for k in ("roll", "pitch")}
+    print(f"  {label:25s} CoT {mean['cot']:5.1f}  roll std {std_deg['roll']:.2f} deg  pitch std "
+          f"{std_deg['pitch']:.2f} deg  R_a {100 * mean['roughness_ra_m']:.2f} cm  "
+          f"NESM {100 * mean['nesm_mean_m']:.1f} cm")
+print("  Not the same ground: these blocks are 0.5-4 cm high, segment A's reach 113 % of the body height "
+      "(exercise (d)).")
+
+# %%
+show(plots.plot_phase_planes({label: series[label][:1] for label in series},
+                             title=f"Blocks (first layout): roll and pitch phase planes like fig. 13; pooled over "
+                                   f"{len(scope.blocks_seeds)} layouts S_roll = {s_i['s_roll_pct']:.0f} %, "
+                                   f"S_pitch = {s_i['s_pitch_pct']:.0f} %"),
+     out / "06_phase_planes_blocks.png", dpi=120)
+
+# %% [markdown]
+# ## 4.-5. R_a along x and NESM over time
+
+# %%
+fig_roughness_nesm(slope, blocks, out)
+print(f"wrote {sorted(p.name for p in out.glob('06_*.png'))} to {out}")
+
+# %% [markdown]
+# ## Exercise
 # (a) Reproduce the 20 deg row of table V (load "slope_20" the same way). The paper's position controller
 #     nearly fails there (CoT 301.9 +- 148.35): does the sandbox's? Look at foot_slip_m and
 #     torque_limit_hit_fraction in the metrics, and raise the angle until it does fail.

@@ -1,37 +1,42 @@
-"""Tutorial 07 -- your own controller: a leg plug-in in a file of your own, compared with the built-ins.
+# %% [markdown]
+# # Tutorial 07 -- your own controller: a leg plug-in in a file of your own, compared with the built-ins
+#
+# What you learn:
+#   1. the plug-in protocol: a class with ``kind = "leg"``, a ``Params`` dataclass (its fields are the
+#      parameters, checked when the stack is built) and reset(obs, ctx) / step(obs, ctx) -> LegCommand;
+#      tutorials/my_controller.py is a complete example ("compliant position": a spring with a dead band);
+#   2. how the registry finds it: by "file.py:Class" (relative paths from the working directory), by a
+#      short name you register, or by an entry point of an installed package;
+#   3. selecting it in a scenario (controller.leg=..., controller.leg_params.*=...) and watching what it
+#      does: the force it estimates from the motor currents, the share it expects, how far the foot yields;
+#   4. comparing it with the built-in position and impedance plug-ins with `weaver compare`: paired seeded
+#      runs, mean +- std, and S_i (eq. 23) against position control.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/07_your_own_controller.py --out results/tutorial_07   (a PNG here + compare's)
+#       add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
+# The comparison from a shell, in the repository root:
+#       weaver compare flat --runs 2 --duration 6 --out results/ex07 \
+#           --controllers "position,impedance,tutorials/my_controller.py:CompliantPositionController" \
+#           --set "terrain={type: blocks, start_x_m: 0.3, length_m: 1.0, min_height_m: 0.005, max_height_m: 0.04}"
+# (the script writes that terrain into a scenario file of its own, blocks_field.yaml, and registers the short
+# name "compliant" for the plug-in first, so its tables read better; the name is registered in the script's
+# process, and compare's worker processes (--workers 2) restore the registrations of the process that
+# started them, so they know it too)
+# ```
 
-What you learn:
-  1. the plug-in protocol: a class with ``kind = "leg"``, a ``Params`` dataclass (its fields are the
-     parameters, checked when the stack is built) and reset(obs, ctx) / step(obs, ctx) -> LegCommand;
-     tutorials/my_controller.py is a complete example ("compliant position": a spring with a dead band);
-  2. how the registry finds it: by "file.py:Class" (relative paths from the working directory), by a
-     short name you register, or by an entry point of an installed package;
-  3. selecting it in a scenario (controller.leg=..., controller.leg_params.*=...) and watching what it
-     does: the force it estimates from the motor currents, the share it expects, how far the foot yields;
-  4. comparing it with the built-in position and impedance plug-ins with `weaver compare`: paired seeded
-     runs, mean +- std, and S_i (eq. 23) against position control.
-
-Run:  python tutorials/07_your_own_controller.py --out results/tutorial_07   (a PNG here + compare's, ~40 s)
-      add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
-The comparison from a shell, in the repository root:
-      weaver compare flat --runs 2 --duration 6 --out results/ex07 \
-          --controllers "position,impedance,tutorials/my_controller.py:CompliantPositionController" \
-          --set "terrain={type: blocks, start_x_m: 0.3, length_m: 1.0, min_height_m: 0.005, max_height_m: 0.04}"
-(the script writes that terrain into a scenario file of its own, blocks_field.yaml, and registers the short
-name "compliant" for the plug-in first, so its tables read better; the name is registered in the script's
-process, and compare's worker processes (--workers 2) restore the registrations of the process that
-started them, so they know it too)
-"""
-
+# %%
 import argparse
 import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from click.testing import CliRunner  # noqa: E402
@@ -44,7 +49,8 @@ from weaver_sandbox.core.robot import WEAVER  # noqa: E402
 from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
 
 OUT_DIR = "results/tutorial_07"
-REPO = Path(__file__).resolve().parents[1]
+HERE = Path(__file__).resolve().parent if "__file__" in globals() else Path.cwd()  # a notebook runs in its folder
+REPO = HERE.parent
 TARGET = "tutorials/my_controller.py:CompliantPositionController"  # relative to REPO, the working directory below
 CLASS = TARGET.split(":")[-1]
 BLOCKS = "terrain={type: blocks, start_x_m: 0.3, length_m: 1.0, min_height_m: 0.005, max_height_m: 0.04}"
@@ -113,8 +119,7 @@ def what_it_sees(out, duration_s):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
     fig.tight_layout()
-    fig.savefig(out / "07_what_my_controller_sees.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "07_what_my_controller_sees.png")
 
 
 def compare(out, scope):
@@ -154,31 +159,48 @@ def compare(out, scope):
     print(f"compare's figures: {sorted(p.name for p in folder.glob('*.png'))} in {folder}")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    parser.add_argument("--quick", action="store_true",
-                        help="every step with half-length runs, in about half the time (what the test suite "
-                             "runs); the numbers then mean little")
-    args = parser.parse_args()
-    scope = QUICK if args.quick else FULL
-    out = Path(args.out).resolve()
-    out.mkdir(parents=True, exist_ok=True)
-    cwd = os.getcwd()
-    os.chdir(REPO)  # "tutorials/my_controller.py" is relative to the repository root
-    try:
-        inspect_plugin()
-        what_it_sees(out, scope.duration_s)
-    finally:
-        os.chdir(cwd)
-    compare(out, scope)
-    print(f"wrote {sorted(p.name for p in out.glob('07_*.png'))} to {out}")
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`, `--quick`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--quick"]`.
 
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-if __name__ == "__main__":
-    main()
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 07 -- your own controller: a leg plug-in in a file of your own")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+parser.add_argument("--quick", action="store_true",
+                    help="every step with half-length runs, in about half the time (what the test suite "
+                         "runs); the numbers then mean little")
+args = tutorial_args(parser, ARGV)
+scope = QUICK if args.quick else FULL
+out = Path(args.out).resolve()
+out.mkdir(parents=True, exist_ok=True)
 
-# EXERCISE
+# %% [markdown]
+# ## 1.-3. The plug-in, its parameters, and what it sees
+# `tutorials/my_controller.py` is named relative to the repository root, so these steps run there.
+
+# %%
+cwd = os.getcwd()
+os.chdir(REPO)
+try:
+    inspect_plugin()
+    what_it_sees(out, scope.duration_s)
+finally:
+    os.chdir(cwd)
+
+# %% [markdown]
+# ## 4. `weaver compare` against the built-ins
+
+# %%
+compare(out, scope)
+print(f"wrote {sorted(p.name for p in out.glob('07_*.png'))} to {out}")
+
+# %% [markdown]
+# ## Exercise
 # (a) Change CompliantPositionController so that it only yields (no reaching down: target >= 0). Does it
 #     still keep the body as level on the blocks? Which sign of dz does the impedance plug-in use more?
 # (b) Make your own "stiff impedance" without writing any code: compare "impedance" with

@@ -1,31 +1,36 @@
-"""Tutorial 08 -- your own terrain: write a scenario file, validate it, run it, look at it.
+# %% [markdown]
+# # Tutorial 08 -- your own terrain: write a scenario file, validate it, run it, look at it
+#
+# What you learn:
+#   1. a scenario file needs only the keys you want to change (tutorials/my_terrain.yaml: a rolling
+#      meadow made of a heightfield); load_scenario() fills in every default and to_yaml() shows the
+#      resolved file -- the exact record of what ran;
+#   2. validation: a broken file never starts a simulation; it fails in milliseconds with ONE line naming
+#      the file, the dotted key and the problem (a typo gets a "did you mean"); the CLI turns the same
+#      message into exit code 2;
+#   3. running your file and reading the terrain back: the same seed rebuilds the same random meadow
+#      (runner.random_streams + sim.terrain.make_terrain), so you can plot the ground under the robot;
+#   4. what the robot felt: body attitude, foot touchdown heights against the true ground, and the
+#      proprioceptive roughness R_a along the path;
+#   5. a terrain type the sandbox does not have, in ONE file: tutorials/my_stairs.py holds its config
+#      class (the keys and limits of its scenario section) and its builder; tutorials/my_stairs.yaml
+#      selects it with ``type: my_stairs.py:Stairs``; the robot climbs it.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/08_your_own_terrain.py --out results/tutorial_08   (three PNGs)
+# From a shell:  python -m weaver_sandbox run tutorials/my_terrain.yaml --out results/run/my_meadow
+#                python -m weaver_sandbox compare tutorials/my_stairs.yaml --runs 2 --workers 2 --out results/stairs
+# ```
 
-What you learn:
-  1. a scenario file needs only the keys you want to change (tutorials/my_terrain.yaml: a rolling
-     meadow made of a heightfield); load_scenario() fills in every default and to_yaml() shows the
-     resolved file -- the exact record of what ran;
-  2. validation: a broken file never starts a simulation; it fails in milliseconds with ONE line naming
-     the file, the dotted key and the problem (a typo gets a "did you mean"); the CLI turns the same
-     message into exit code 2;
-  3. running your file and reading the terrain back: the same seed rebuilds the same random meadow
-     (runner.random_streams + sim.terrain.make_terrain), so you can plot the ground under the robot;
-  4. what the robot felt: body attitude, foot touchdown heights against the true ground, and the
-     proprioceptive roughness R_a along the path;
-  5. a terrain type the sandbox does not have, in ONE file: tutorials/my_stairs.py holds its config
-     class (the keys and limits of its scenario section) and its builder; tutorials/my_stairs.yaml
-     selects it with ``type: my_stairs.py:Stairs``; the robot climbs it.
-
-Run:  python tutorials/08_your_own_terrain.py --out results/tutorial_08   (three PNGs, ~1 min)
-From a shell:  python -m weaver_sandbox run tutorials/my_terrain.yaml --out results/run/my_meadow
-               python -m weaver_sandbox compare tutorials/my_stairs.yaml --runs 2 --workers 2 --out results/stairs
-"""
-
+# %%
 import argparse
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
@@ -38,8 +43,9 @@ from weaver_sandbox.sim.terrain import make_terrain  # noqa: E402
 from weaver_sandbox.studies.runner import random_streams, run_scenario  # noqa: E402
 
 OUT_DIR = "results/tutorial_08"
-MY_FILE = Path(__file__).resolve().parent / "my_terrain.yaml"
-STAIRS_FILE = Path(__file__).resolve().parent / "my_stairs.yaml"
+HERE = Path(__file__).resolve().parent if "__file__" in globals() else Path.cwd()  # a notebook runs in its folder
+MY_FILE = HERE / "my_terrain.yaml"
+STAIRS_FILE = HERE / "my_stairs.yaml"
 
 
 def show_validation(out):
@@ -112,8 +118,7 @@ def fig_terrain(sc, series, out):
     ax_side.grid(alpha=0.3)
     ax_side.legend(fontsize=8, ncol=3)
     fig.tight_layout()
-    fig.savefig(out / "08_terrain_and_path.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "08_terrain_and_path.png")
 
 
 def fig_felt(sc, series, out):
@@ -138,8 +143,7 @@ def fig_felt(sc, series, out):
     ax_a.set_title(f"{sc.name}: body attitude along the path (grey: body centre above the heightfield)")
     ax_r.set_title("Proprioceptive roughness R_a from the stance feet (FK + IMU)")
     fig.tight_layout()
-    fig.savefig(out / "08_what_the_robot_felt.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "08_what_the_robot_felt.png")
 
 
 def own_terrain_type(out):
@@ -165,45 +169,67 @@ def own_terrain_type(out):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "08_stairs.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "08_stairs.png")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    out = Path(parser.parse_args().out)
-    out.mkdir(parents=True, exist_ok=True)
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--out", "/tmp/figures"]`.
 
-    # 1. Load and validate: any problem raises ScenarioError before anything is simulated.
-    sc = load_scenario(MY_FILE)
-    print(f"{MY_FILE.name} is valid: {sc.name!r}, terrain {sc.terrain.type}, {sc.duration_s:g} s, "
-          f"controller {sc.controller.leg}{' + inclination' if sc.controller.inclination else ''}")
-    print("resolved terrain section (defaults filled in):", sc.terrain.model_dump())
-    (out / "my_terrain_resolved.yaml").write_text(sc.to_yaml())  # the complete record of the run
-    print(f"full resolved scenario written to {out / 'my_terrain_resolved.yaml'}")
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-    show_validation(out)  # 2.
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 08 -- your own terrain: write, validate, run, look")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+out = Path(tutorial_args(parser, ARGV).out)
+out.mkdir(parents=True, exist_ok=True)
 
-    # 3. Run it, exactly as `weaver run tutorials/my_terrain.yaml` would.
-    result = run_scenario(sc)
-    m = result.metrics
-    print(f"\nrun: {result.status} after {m['duration_s']:.1f} s ({result.wall_time_s:.1f} s wall): "
-          f"{m['distance_m']:.2f} m at {m['mean_velocity_mps']:.3f} m/s, CoT {float(m['cot']):.1f}, "
-          f"R_a {100 * m['roughness_ra_m']:.2f} cm, slip {1000 * m['foot_slip_m']:.1f} mm per stance")
-    fig_terrain(sc, result.series, out)
-    fig_felt(sc, result.series, out)
-    print("R_a is largest where the front feet already stand on the meadow and the rear feet still on the floor: it "
-          "measures the\nheight differences between the stance feet, i.e. the ground on the scale of the footprint, "
-          "not the bumps under one foot.")
-    own_terrain_type(out)  # 5.
-    print(f"wrote {sorted(p.name for p in out.glob('08_*.png'))} to {out}")
+# %% [markdown]
+# ## 1. Load and validate: any problem raises ScenarioError before anything is simulated
 
+# %%
+sc = load_scenario(MY_FILE)
+print(f"{MY_FILE.name} is valid: {sc.name!r}, terrain {sc.terrain.type}, {sc.duration_s:g} s, "
+      f"controller {sc.controller.leg}{' + inclination' if sc.controller.inclination else ''}")
+print("resolved terrain section (defaults filled in):", sc.terrain.model_dump())
+(out / "my_terrain_resolved.yaml").write_text(sc.to_yaml())  # the complete record of the run
+print(f"full resolved scenario written to {out / 'my_terrain_resolved.yaml'}")
 
-if __name__ == "__main__":
-    main()
+# %% [markdown]
+# ## 2. Broken copies and their one-line errors
 
-# EXERCISE
+# %%
+show_validation(out)
+
+# %% [markdown]
+# ## 3.-4. Run it, exactly as `weaver run tutorials/my_terrain.yaml` would, and look at what the robot felt
+
+# %%
+result = run_scenario(sc)
+m = result.metrics
+print(f"\nrun: {result.status} after {m['duration_s']:.1f} s ({result.wall_time_s:.1f} s wall): "
+      f"{m['distance_m']:.2f} m at {m['mean_velocity_mps']:.3f} m/s, CoT {float(m['cot']):.1f}, "
+      f"R_a {100 * m['roughness_ra_m']:.2f} cm, slip {1000 * m['foot_slip_m']:.1f} mm per stance")
+fig_terrain(sc, result.series, out)
+
+# %%
+fig_felt(sc, result.series, out)
+print("R_a is largest where the front feet already stand on the meadow and the rear feet still on the floor: it "
+      "measures the\nheight differences between the stance feet, i.e. the ground on the scale of the footprint, "
+      "not the bumps under one foot.")
+
+# %% [markdown]
+# ## 5. A terrain type of your own, in one file
+
+# %%
+own_terrain_type(out)
+print(f"wrote {sorted(p.name for p in out.glob('08_*.png'))} to {out}")
+
+# %% [markdown]
+# ## Exercise
 # (a) Make the meadow bumpier step by step (amplitude_m up, correlation_m down). Validate first -- which
 #     limits does the file hit, and what do the messages say? At what amplitude does the robot get stuck
 #     (result.status "stuck") with impedance + inclination, and with "controller.leg=position"?

@@ -1,34 +1,39 @@
-"""Tutorial 09 -- a hardware dry run: the real dynamixel-sdk code path, without a robot.
+# %% [markdown]
+# # Tutorial 09 -- a hardware dry run: the real dynamixel-sdk code path, without a robot
+#
+# What you learn:
+#   1. the servo emulator: 30 emulated MX-64/MX-106 servos answering Protocol 2.0 on a pseudo-terminal,
+#      so dynamixel-sdk talks to them exactly as to a USB2Dynamixel adapter;
+#   2. the adapter's start-up: ping, model, error, temperature and voltage checks, goal = present
+#      position, then torque (no jump);
+#   3. ``dry_run=True``: everything is read, the goals are computed and guarded, nothing is sent;
+#   4. a fault: one servo stops answering, the adapter tolerates it for the comm window, then stops
+#      into the safe state (hold), and torque goes off on exit -- and says which servos confirmed it;
+#   5. the physics-backed bus: the 30 servos of a running PyBullet simulation of slope_20 behind the
+#      pty (gravity, contacts, the servo model), driven by the impedance + inclination stack through
+#      dynamixel-sdk; the same climb run directly in simulation; the difference is the bus.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/09_hardware_dry_run.py --out results/tutorial_09   (two PNGs)
+#       add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
+# The same from a shell, with two terminals:
+#       weaver hardware emulate --physics slope_20 --link /tmp/link.bin     # prints the port, e.g. /dev/pts/3
+#       weaver hardware run --controller impedance --inclination --port /dev/pts/3 --config with_link_imu.yaml \
+#           --sim-clock /tmp/link.bin      # on simulated time: slow motion if the simulation is slower than real time
+#   where with_link_imu.yaml holds
+#       imu: {plugin: "weaver_sandbox.hardware.emulator.link:LinkImu", options: {path: /tmp/link.bin}}
+# ```
 
-What you learn:
-  1. the servo emulator: 30 emulated MX-64/MX-106 servos answering Protocol 2.0 on a pseudo-terminal,
-     so dynamixel-sdk talks to them exactly as to a USB2Dynamixel adapter;
-  2. the adapter's start-up: ping, model, error, temperature and voltage checks, goal = present
-     position, then torque (no jump);
-  3. ``dry_run=True``: everything is read, the goals are computed and guarded, nothing is sent;
-  4. a fault: one servo stops answering, the adapter tolerates it for the comm window, then stops
-     into the safe state (hold), and torque goes off on exit -- and says which servos confirmed it;
-  5. the physics-backed bus: the 30 servos of a running PyBullet simulation of slope_20 behind the
-     pty (gravity, contacts, the servo model), driven by the impedance + inclination stack through
-     dynamixel-sdk; the same climb run directly in simulation; the difference is the bus.
-
-Run:  python tutorials/09_hardware_dry_run.py --out results/tutorial_09   (two PNGs, well under a minute)
-      add --quick for a first look: every step, shorter runs (what the tests run; the numbers then mean little)
-The same from a shell, with two terminals:
-      weaver hardware emulate --physics slope_20 --link /tmp/link.bin     # prints the port, e.g. /dev/pts/3
-      weaver hardware run --controller impedance --inclination --port /dev/pts/3 --config with_link_imu.yaml \
-          --sim-clock /tmp/link.bin      # on simulated time: slow motion if the simulation is slower than real time
-  where with_link_imu.yaml holds
-      imu: {plugin: "weaver_sandbox.hardware.emulator.link:LinkImu", options: {path: /tmp/link.bin}}
-"""
-
+# %%
 import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -100,8 +105,7 @@ def plot_currents(direct, bus, out):
     ax.set(xlabel="time (s)", ylabel="current (A)", title="front-left femur: Present Current, gravity and contacts")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(out / "bus_currents.png", dpi=120)
-    plt.close(fig)
+    show(fig, out / "bus_currents.png", dpi=120)
 
 
 def physics_run(out, scope):
@@ -118,39 +122,55 @@ def physics_run(out, scope):
               f"CoT {r['cot']:5.1f}, joint tracking RMS {r['tracking_rms_deg']:.2f} deg")
     print(f"          bus / direct rise {summary['rise_ratio']:.2f}, largest body path gap "
           f"{100 * summary['max_path_gap_m']:.1f} cm")
-    plot_comparison(direct, bus, summary, out / "bus_vs_simulation.png")
+    show(plot_comparison(direct, bus, summary), out / "bus_vs_simulation.png")
     plot_currents(direct, bus, out)
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
-    parser.add_argument("--quick", action="store_true",
-                        help="every step with shorter runs, in about two thirds of the time (what the test suite "
-                             "runs); the numbers then mean little")
-    args = parser.parse_args()
-    scope = QUICK if args.quick else FULL
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    # 1. The emulated robot lies with every joint near 0 (not exactly: a jump at start-up would show).
-    start_q = np.random.default_rng(0).uniform(-0.05, 0.05, (6, 5))
-    with ServoBusEmulator.from_config(load_hardware_config(), initial_q_rad=start_q) as emu:
-        print(f"emulator on {emu.port}")
-        # 2. The config of the real robot, pointed at the pty. latency_timer_ms: the emulator answers
-        #    within a millisecond or two, like a USB adapter set to a low latency (4 ms leaves room for a
-        #    busy machine; the physics run below keeps the real robot's default of 16 ms).
-        cfg = load_hardware_config(port=emu.port, latency_timer_ms=4.0)
-        dry_run(cfg, scope)
-        assert not emu.goal_log(), "a dry run must not send goals"
-        fault_run(cfg, emu, scope)
-    physics_run(out, scope)
-    print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`, `--quick`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--quick"]`.
 
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-if __name__ == "__main__":
-    main()
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 09 -- a hardware dry run: the real dynamixel-sdk code path")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
+parser.add_argument("--quick", action="store_true",
+                    help="every step with shorter runs, in about two thirds of the time (what the test suite "
+                         "runs); the numbers then mean little")
+args = tutorial_args(parser, ARGV)
+scope = QUICK if args.quick else FULL
+out = Path(args.out)
+out.mkdir(parents=True, exist_ok=True)
 
-# EXERCISE
+# %% [markdown]
+# ## 1.-4. The emulated bus: start-up, a dry run, a fault
+# The emulated robot lies with every joint near 0 (not exactly: a jump at start-up would show). The config is
+# the real robot's, pointed at the pty; latency_timer_ms: the emulator answers within a millisecond or two,
+# like a USB adapter set to a low latency (4 ms leaves room for a busy machine; the physics run below keeps
+# the real robot's default of 16 ms).
+
+# %%
+start_q = np.random.default_rng(0).uniform(-0.05, 0.05, (6, 5))
+with ServoBusEmulator.from_config(load_hardware_config(), initial_q_rad=start_q) as emu:
+    print(f"emulator on {emu.port}")
+    cfg = load_hardware_config(port=emu.port, latency_timer_ms=4.0)
+    dry_run(cfg, scope)
+    assert not emu.goal_log(), "a dry run must not send goals"
+    fault_run(cfg, emu, scope)
+
+# %% [markdown]
+# ## 5. The physics-backed bus against the direct simulation
+
+# %%
+physics_run(out, scope)
+print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
+
+# %% [markdown]
+# ## Exercise
 # a) Inject Fault(FaultKind.HW_ERROR, 13, 32) (overload) in fault_run instead of the silent servo.
 #    Which exception ends the run, what does its message say, and which servos keep torque while holding?
 # b) Set cfg's safe_state to "torque_off" (load_hardware_config(..., safe_state="torque_off")) and

@@ -1,36 +1,41 @@
-"""Tutorial 10 -- designing an adaptive impedance: from the contact-loop analysis to the comparison.
+# %% [markdown]
+# # Tutorial 10 -- designing an adaptive impedance: from the contact-loop analysis to the comparison
+#
+# The paper ends with its limitation: "a high stiffness setting is desirable for flat hard terrain while
+# a low stiffness is desirable for uneven or soft terrain", and it already estimates the roughness R_a
+# from the foot tips (fig. 12). The ``adaptive_impedance`` leg plug-in schedules c_virt from that R_a
+# and the estimated inclination (weaver_sandbox/core/controllers/adaptive_impedance.py).
+#
+# What you learn:
+#   1. the schedule's stability before any robot moves: the contact loop's gain margin (sensing chain
+#      included) at every stiffness the schedule can reach, and a schedule `weaver analyze impedance`
+#      refuses (one line, exit code 2) because its soft end leaves the stable region;
+#   2. what the schedule sees: one run from the testbed's flat pad into segment A, c_virt and R_a over x;
+#   3. the comparison: position, fixed impedance and adaptive impedance (both with inclination control)
+#      on flat, slope_20 and testbed with `weaver compare`, CoT per testbed segment, and the schedule
+#      along the testbed beside R_a like fig. 12.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/10_adaptive_impedance.py --out results/tutorial_10          (reduced scope)
+#       python tutorials/10_adaptive_impedance.py --out results/tutorial_10 --quick  (shorter still: what the tests run)
+#       python tutorials/10_adaptive_impedance.py --out results/tutorial_10 --full   (5 runs, full length: hours)
+#       python tutorials/10_adaptive_impedance.py --out DIR --from COMPARE_DIR         (figures of an earlier compare)
+# The comparison from a shell, in the repository root:
+#       weaver compare flat slope_20 testbed --runs 5 --out results/adaptive \\
+#           --controllers position,impedance+inclination,adaptive_impedance+inclination
+# ```
 
-The paper ends with its limitation: "a high stiffness setting is desirable for flat hard terrain while
-a low stiffness is desirable for uneven or soft terrain", and it already estimates the roughness R_a
-from the foot tips (fig. 12). The ``adaptive_impedance`` leg plug-in schedules c_virt from that R_a
-and the estimated inclination (weaver_sandbox/core/controllers/adaptive_impedance.py).
-
-What you learn:
-  1. the schedule's stability before any robot moves: the contact loop's gain margin (sensing chain
-     included) at every stiffness the schedule can reach, and a schedule `weaver analyze impedance`
-     refuses (one line, exit code 2) because its soft end leaves the stable region;
-  2. what the schedule sees: one run from the testbed's flat pad into segment A, c_virt and R_a over x;
-  3. the comparison: position, fixed impedance and adaptive impedance (both with inclination control)
-     on flat, slope_20 and testbed with `weaver compare`, CoT per testbed segment, and the schedule
-     along the testbed beside R_a like fig. 12.
-
-Run:  python tutorials/10_adaptive_impedance.py --out results/tutorial_10          (reduced scope, ~30 s)
-      python tutorials/10_adaptive_impedance.py --out results/tutorial_10 --quick  (shorter still: what the tests run)
-      python tutorials/10_adaptive_impedance.py --out results/tutorial_10 --full   (5 runs, full length: hours)
-      python tutorials/10_adaptive_impedance.py --out DIR --from COMPARE_DIR         (figures of an earlier compare)
-The comparison from a shell, in the repository root:
-      weaver compare flat slope_20 testbed --runs 5 --out results/adaptive \\
-          --controllers position,impedance+inclination,adaptive_impedance+inclination
-"""
-
+# %%
 import argparse
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import numpy as np  # noqa: E402
 from click.testing import CliRunner  # noqa: E402
 
@@ -38,7 +43,6 @@ from weaver_sandbox.cli import main as weaver_cli  # noqa: E402
 from weaver_sandbox.config.scenario import load_scenario  # noqa: E402
 from weaver_sandbox.core.analysis import schedule  # noqa: E402
 from weaver_sandbox.core.controllers import registry  # noqa: E402
-from weaver_sandbox.io.results import atomic_write_bytes  # noqa: E402
 from weaver_sandbox.sim.terrain.testbed import TestbedTerrain  # noqa: E402
 from weaver_sandbox.studies.runner import run_scenario  # noqa: E402
 from weaver_sandbox.viz.analysis import schedule_figure  # noqa: E402
@@ -77,12 +81,7 @@ def analyse(out: Path):
         print(line)
     # With omega0 and D held, m and b scale with c: the loop gain k_e / c falls as c rises, so the soft
     # end is the critical one. The paper's 1044 N/m keeps the project's margin of 2; softer does not.
-    fig = schedule_figure(points, models)
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    atomic_write_bytes(out / "10_schedule_margins.png", buf.getvalue())
+    show(schedule_figure(points, models), out / "10_schedule_margins.png")
     bad = CliRunner().invoke(weaver_cli, ["analyze", "impedance", "--controller", "adaptive_impedance",
                                           "--param", "c_soft_n_per_m=600", "--out", str(out / "refused")])
     print(f"weaver analyze impedance --controller adaptive_impedance --param c_soft_n_per_m=600 -> exit "
@@ -102,11 +101,11 @@ def what_it_sees(out: Path, testbed_s: float):
           f"{s['c_virt_n_per_m'][-1]:.0f} N/m, "
           f"half-way at {where} (segment A starts at x0 = {r.segments['A'][0]:.2f} m; the front feet lead "
           "the body centre by about 0.25 m)")
-    plot_stiffness_schedule({ADAPTIVE: [s]}, out / "10_schedule_first_steps.png",
-                            bin_edges_m=np.arange(-0.1, 1.0, 0.05), segments=r.segments,
-                            ra_thresholds_m=(p.ra_stiff_m, p.ra_soft_m),
-                            stiffness_bounds_n_per_m=(p.c_soft_n_per_m, p.c_stiff_n_per_m),
-                            title="adaptive impedance entering segment A")
+    fig = plot_stiffness_schedule({ADAPTIVE: [s]}, bin_edges_m=np.arange(-0.1, 1.0, 0.05), segments=r.segments,
+                                  ra_thresholds_m=(p.ra_stiff_m, p.ra_soft_m),
+                                  stiffness_bounds_n_per_m=(p.c_soft_n_per_m, p.c_stiff_n_per_m),
+                                  title="adaptive impedance entering segment A")
+    show(fig, out / "10_schedule_first_steps.png", dpi=120)
 
 
 def compare(out: Path, scope: Scope) -> Path:
@@ -168,37 +167,60 @@ def report(folder: Path, out: Path):
         edges = TestbedTerrain.X_EDGES_M  # the testbed's segments A-D along x0 (m)
         segments = dict(zip("ABCD", zip(edges[:-1], edges[1:], strict=True), strict=True))
         p = registry.load("adaptive_impedance").Params()
-        plot_stiffness_schedule(groups, out / "10_schedule_along_testbed.png", bin_edges_m=np.arange(0.0, 5.41, 0.1),
-                                segments=segments, ra_thresholds_m=(p.ra_stiff_m, p.ra_soft_m),
-                                stiffness_bounds_n_per_m=(p.c_soft_n_per_m, p.c_stiff_n_per_m))
+        fig = plot_stiffness_schedule(groups, bin_edges_m=np.arange(0.0, 5.41, 0.1), segments=segments,
+                                      ra_thresholds_m=(p.ra_stiff_m, p.ra_soft_m),
+                                      stiffness_bounds_n_per_m=(p.c_soft_n_per_m, p.c_stiff_n_per_m))
+        show(fig, out / "10_schedule_along_testbed.png", dpi=120)
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-    size = parser.add_mutually_exclusive_group()
-    size.add_argument("--full", action="store_true", help="the 5-run, full-length comparison (hours)")
-    size.add_argument("--quick", action="store_true",
-                      help="every step with a shorter testbed run and shorter compare runs, in about two thirds "
-                           "of the default's time (what the test suite runs); the numbers then mean little")
-    parser.add_argument("--from", dest="from_dir", default=None, help="only the report of an earlier compare folder")
-    a = parser.parse_args()
-    scope = FULL if a.full else QUICK if a.quick else DEFAULT
-    out = Path(a.out).resolve()
-    out.mkdir(parents=True, exist_ok=True)
-    if a.from_dir:
-        report(Path(a.from_dir), out)
-        return
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`, `--quick` or `--full`, `--from DIR`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--quick"]`.
+
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
+
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 10 -- designing an adaptive impedance")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+size = parser.add_mutually_exclusive_group()
+size.add_argument("--full", action="store_true", help="the 5-run, full-length comparison (hours)")
+size.add_argument("--quick", action="store_true",
+                  help="every step with a shorter testbed run and shorter compare runs, in about two thirds "
+                       "of the default's time (what the test suite runs); the numbers then mean little")
+parser.add_argument("--from", dest="from_dir", default=None, help="only the report of an earlier compare folder")
+a = tutorial_args(parser, ARGV)
+scope = FULL if a.full else QUICK if a.quick else DEFAULT
+out = Path(a.out).resolve()
+out.mkdir(parents=True, exist_ok=True)
+
+# %% [markdown]
+# ## 1. The schedule's stability before any robot moves
+# With omega0 and D held, m and b scale with c: the loop gain k_e / c falls as c rises, so the soft end is the
+# critical one. The paper's 1044 N/m keeps the project's margin of 2; softer does not.
+
+# %%
+if not a.from_dir:
     analyse(out)
+
+# %% [markdown]
+# ## 2. What the schedule sees: one run from the flat pad into segment A
+
+# %%
+if not a.from_dir:
     what_it_sees(out, scope.testbed_s)
-    report(compare(out, scope), out)
-    print(f"wrote {sorted(p.name for p in out.glob('10_*.png'))} to {out}")
 
+# %% [markdown]
+# ## 3. The comparison (`--from DIR`: only the report of an earlier compare folder)
 
-if __name__ == "__main__":
-    main()
+# %%
+report(Path(a.from_dir) if a.from_dir else compare(out, scope), out)
+print(f"wrote {sorted(p.name for p in out.glob('10_*.png'))} to {out}")
 
-# EXERCISE
+# %% [markdown]
+# ## Exercise
 # (a) Make the schedule stiffen as fast as it softens (weaver compare ... --set
 #     controller.leg_params.stiffen_rate_per_s=1.5). Does it chatter between segments B and C? Count the
 #     switches (the plug-in's telemetry schedule_switches, or the c_virt column of a run's series.csv).

@@ -6,15 +6,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from weaver_sandbox.studies.bus_comparison import RunRecord
+from weaver_sandbox.viz.output import PathLike, figure_or_png
 
 
-def plot_comparison(direct: RunRecord, bus: RunRecord, summary: dict, path: str | Path) -> Path:
-    """Body height and forward position over time, and the tracking error of one femur joint, both runs."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+def plot_comparison(direct: RunRecord, bus: RunRecord, summary: dict, path: PathLike | None = None) -> Figure | Path:
+    """Body height and forward position over time, and the tracking error of one femur joint, both runs.
+    The Figure without ``path`` (a notebook shows it), else the PNG's Path."""
+    fig = Figure(figsize=(9, 9), layout="tight")
+    axes = fig.subplots(3, 1, sharex=True)
     for run, style in ((direct, "-"), (bus, "--")):
         s = run.series
         axes[0].plot(s["t_s"], s["body_pos_m"][:, 0], style, label=run.name)
@@ -32,8 +34,4 @@ def plot_comparison(direct: RunRecord, bus: RunRecord, summary: dict, path: str 
     for ax in axes:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return figure_or_png(fig, path, dpi=110)

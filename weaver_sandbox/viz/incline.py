@@ -11,10 +11,11 @@ from matplotlib.figure import Figure
 
 from weaver_sandbox.studies.experiments.incline import STATIC_MAX_SLIP_M, WALK_MIN_PROGRESS_M
 from weaver_sandbox.studies.experiments.incline_report import point_label
-from weaver_sandbox.viz.plots import save_figure, series_color
+from weaver_sandbox.viz.output import PathLike, figure_or_png
+from weaver_sandbox.viz.plots import series_color
 
 
-def plot_incline(summary: Mapping, path) -> Path:
+def plot_incline(summary: Mapping, path: PathLike | None = None) -> Figure | Path:
     """Success (filled circle) / failure (cross) per angle and controller, for walking and standing, with
     the climb achieved (walking) and the body slip (standing) below."""
     labels = list(summary["controllers"])
@@ -56,4 +57,4 @@ def plot_incline(summary: Mapping, path) -> Path:
         bottom.grid(alpha=0.3)
         bottom.legend(fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
     fig.suptitle("Incline limits per controller")
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)

@@ -1,8 +1,10 @@
 """Figures of runs and comparisons (the paper's figs. 12-13 and diagnostics), saved as PNG.
 
-Every function takes time series as in ``runner.RunResult.series`` (ARCHITECTURE.md) and an output
-path, draws on its own :class:`matplotlib.figure.Figure` (no pyplot, so no global state and nothing
-left open), writes the PNG atomically (a temporary file renamed into place) and returns the path.
+Every function takes time series as in ``runner.RunResult.series`` (ARCHITECTURE.md) and draws on its
+own :class:`matplotlib.figure.Figure` (no pyplot, so no global state and nothing left open). Without a
+path (``path=None``, as in a notebook) it returns that Figure (Jupyter shows it inline); with a path it
+writes the PNG atomically (a temporary file renamed into place) and returns the path
+(:func:`weaver_sandbox.viz.output.figure_or_png`, the one step every plot function of ``viz`` ends with).
 Angles are drawn in degrees, lengths in cm where they are small, everything labelled with units.
 
 Runs of several controllers are passed as ``groups``: a mapping of controller label to a sequence
@@ -11,7 +13,6 @@ of runs (series mappings), e.g. ``{"position": [run1, run2], "impedance + inclin
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -21,25 +22,13 @@ from matplotlib.figure import Figure
 
 from weaver_sandbox.core import metrics as mt
 from weaver_sandbox.core.robot import JOINT_NAMES, WEAVER, WeaverParams
+from weaver_sandbox.viz.output import PathLike, figure_or_png
 
 Series = Mapping[str, np.ndarray]
 Groups = Mapping[str, Sequence[Series]]
 
 _COLORS = matplotlib.colormaps["tab10"].colors
 _SEGMENT_SHADES = ("#f2f2f2", "#e0e0e0")
-
-
-def save_figure(fig: Figure, path) -> Path:
-    """Write ``fig`` as PNG to ``path`` atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        fig.savefig(tmp, format="png", dpi=120)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
 
 
 def series_color(i: int) -> tuple[float, float, float]:
@@ -71,7 +60,8 @@ def _run_label(label: str, i: int, n: int) -> str | None:
 LINE_STYLES = ("-", "--", "-.", ":")
 
 
-def plot_roll_pitch(groups: Groups, path, *, source: str = "true", title: str | None = None) -> Path:
+def plot_roll_pitch(groups: Groups, path: PathLike | None = None, *, source: str = "true",
+                    title: str | None = None) -> Figure | Path:
     """Roll and pitch over time, deg, one colour and line style per group (a controller, or one named
     run), every run a line, each group in the legend.
 
@@ -96,7 +86,7 @@ def plot_roll_pitch(groups: Groups, path, *, source: str = "true", title: str | 
         ax.grid(alpha=0.3)
     ax_r.legend(loc="upper right", fontsize="small")
     fig.suptitle(title or f"Body roll and pitch over time ({'IMU' if source == 'imu' else 'ground truth'})")
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)
 
 
 def angle_rate_rad_s(t_s, angle_rad) -> np.ndarray:
@@ -104,8 +94,9 @@ def angle_rate_rad_s(t_s, angle_rad) -> np.ndarray:
     return np.gradient(np.asarray(angle_rad, dtype=float), np.asarray(t_s, dtype=float))
 
 
-def plot_phase_planes(groups: Groups, path, *, segments: Mapping[str, Sequence[float]] | None = None,
-                      source: str = "true", title: str | None = None) -> Path:
+def plot_phase_planes(groups: Groups, path: PathLike | None = None, *,
+                      segments: Mapping[str, Sequence[float]] | None = None, source: str = "true",
+                      title: str | None = None) -> Figure | Path:
     """Phase planes of roll and pitch like fig. 13: angle (deg) against its rate (deg/s).
 
     One column for roll, one for pitch; one row per testbed segment in ``segments`` (name ->
@@ -139,7 +130,7 @@ def plot_phase_planes(groups: Groups, path, *, segments: Mapping[str, Sequence[f
     if handles:  # one legend for all panels, below them, so it hides no cycle
         fig.legend(handles, labels, loc="outside lower center", fontsize="small", ncols=min(2, len(handles)))
     fig.suptitle(title or "Limit cycles of roll and pitch in the phase plane")
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)
 
 
 # --- testbed: CoT and roughness along x (fig. 12) ------------------------------------------------
@@ -177,10 +168,10 @@ def _shade_segments(ax, segments: Mapping[str, Sequence[float]] | None) -> None:
                 fontsize="large", fontweight="bold", color="0.35")
 
 
-def plot_testbed_cot(groups: Groups, path, *, bin_edges_m, band: str | None = None,
+def plot_testbed_cot(groups: Groups, path: PathLike | None = None, *, bin_edges_m, band: str | None = None,
                      segments: Mapping[str, Sequence[float]] | None = None, params: WeaverParams = WEAVER,
                      electronics_power_w: float = mt.ELECTRONICS_POWER_W, cot_max: float | None = None,
-                     title: str | None = None) -> Path:
+                     title: str | None = None) -> Figure | Path:
     """CoT and roughness R_a along the testbed like fig. 12.
 
     CoT per bin of the body's world x0 (``bin_edges_m``, m) from :func:`metrics.cot_along_x`, with the
@@ -212,7 +203,7 @@ def plot_testbed_cot(groups: Groups, path, *, bin_edges_m, band: str | None = No
     h1, l1 = ax.get_legend_handles_labels()
     fig.legend(h1 + h2, l1 + l2, loc="outside lower center", ncol=3, fontsize="small")
     ax.set_title(title or "Cost of transport and proprioceptive roughness along the testbed")
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)
 
 
 def _draw_cot_lines(ax, centres: np.ndarray, cots: Mapping[str, np.ndarray], band: str, top: float) -> None:
@@ -253,8 +244,8 @@ def _draw_roughness(ax, runs: Sequence[Series], edges: np.ndarray, centres: np.n
 # --- legs: feet and torques ----------------------------------------------------------------------
 
 
-def plot_foot_trajectories(series: Series, path, *, legs: Sequence[int] | None = None, t_range=None,
-                           params: WeaverParams = WEAVER, title: str | None = None) -> Path:
+def plot_foot_trajectories(series: Series, path: PathLike | None = None, *, legs: Sequence[int] | None = None,
+                           t_range=None, params: WeaverParams = WEAVER, title: str | None = None) -> Figure | Path:
     """Foot tips in the body frame 1 from FK (``foot_body_fk_m``): side view x1-z1 and top view x1-y1, cm.
 
     One colour per leg (paper numbers 1..6 in ``legs``, default all); stance ticks (``contact``) as
@@ -288,11 +279,11 @@ def plot_foot_trajectories(series: Series, path, *, legs: Sequence[int] | None =
     ax_top.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize="small")
     fig.suptitle(title or "Foot tip trajectories in the body frame (FK of measured joints): dots stance, "
                           "lines swing")
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)
 
 
-def plot_joint_torques(series: Series, path, *, params: WeaverParams = WEAVER, key: str = "torque_true_nm",
-                       title: str | None = None) -> Path:
+def plot_joint_torques(series: Series, path: PathLike | None = None, *, params: WeaverParams = WEAVER,
+                       key: str = "torque_true_nm", title: str | None = None) -> Figure | Path:
     """Joint torques over time, Nm, one panel per joint type (all six legs), against +-stall torque.
 
     ``key``: ``"torque_true_nm"`` (applied in the simulation) or ``"torque_est_nm"`` (k_C I estimate).
@@ -320,7 +311,7 @@ def plot_joint_torques(series: Series, path, *, params: WeaverParams = WEAVER, k
     axes[-1].set_xlabel("time (s)")
     what = "applied" if key == "torque_true_nm" else "estimated from current (k_C I)"
     fig.suptitle(title or f"Joint torques ({what}) against the servos' stall torque")
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)
 
 
 # --- controller comparison -----------------------------------------------------------------------
@@ -354,10 +345,10 @@ def _once(seen: set, label: str) -> str | None:
     return label
 
 
-def plot_metric_comparison(summaries: Mapping[str, Sequence[Mapping]], path, *,
+def plot_metric_comparison(summaries: Mapping[str, Sequence[Mapping]], path: PathLike | None = None, *,
                            metrics: Sequence[str] = ("mean_power_w", "mean_velocity_mps", "cot"),
                            paper: Mapping[str, Mapping[str, Sequence[float]]] | None = None,
-                           title: str | None = None) -> Path:
+                           title: str | None = None) -> Figure | Path:
     """Controllers' metrics side by side: mean +- std over runs, optionally the paper's numbers beside.
 
     ``summaries``: controller -> sequence of :func:`metrics.summarize` dicts (one per run).
@@ -392,4 +383,4 @@ def plot_metric_comparison(summaries: Mapping[str, Sequence[Mapping]], path, *,
         if paper:
             ax.legend(fontsize="small")
     fig.suptitle(title or "Controller comparison" + (" -- sandbox vs paper" if paper else ""))
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)

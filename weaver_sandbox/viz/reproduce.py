@@ -33,11 +33,13 @@ def _table_v_series(ax, a: Mapping, k: int, cs: ex.ControllerSet, color) -> None
         ax.plot(fails, [1.5] * len(fails), "x", color=color, ms=12, mew=3, label=f"{cs.label}: sandbox fails")
 
 
-def plot_table_v(a: Mapping, path) -> Path:
-    """CoT against incline angle per controller (log scale): sandbox mean +- std, paper as open diamonds."""
+def plot_table_v(a: Mapping, path=None):
+    """CoT against incline angle per controller (log scale): sandbox mean +- std, paper as open diamonds.
+    The Figure without ``path``, else the PNG's Path (:func:`weaver_sandbox.viz.output.figure_or_png`)."""
     from matplotlib.figure import Figure
 
-    from weaver_sandbox.viz.plots import save_figure, series_color
+    from weaver_sandbox.viz.output import figure_or_png
+    from weaver_sandbox.viz.plots import series_color
 
     fig = Figure(figsize=(8, 5), layout="constrained")
     ax = fig.subplots()
@@ -50,7 +52,7 @@ def plot_table_v(a: Mapping, path) -> Path:
     ax.grid(alpha=0.3, which="both", axis="y")
     ax.legend(fontsize="small")
     ax.set_title("Table V: CoT walking up an incline, sandbox vs paper")
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)
 
 
 def _testbed_figures(tb: Sequence[bx.RunRecord], a: Mapping, folder: Path, figs: dict[str, str]) -> None:

@@ -17,7 +17,8 @@ from matplotlib.figure import Figure
 
 from weaver_sandbox.core import metrics as mt
 from weaver_sandbox.core.robot import WEAVER
-from weaver_sandbox.viz.plots import _finite_mean_std, _shade_segments, save_figure, series_color
+from weaver_sandbox.viz.output import PathLike, figure_or_png
+from weaver_sandbox.viz.plots import _finite_mean_std, _shade_segments, series_color
 
 #: The series :func:`plot_stiffness_schedule` reads.
 PLOT_SERIES = ("t_s", "body_pos_m", "body_rpy_rad", "servo_power_w", "c_virt_n_per_m", "ra_sched_m")
@@ -64,10 +65,11 @@ def _cot_rows(runs, edges: np.ndarray) -> np.ndarray:
                                                                                                        strict=True)])
 
 
-def plot_stiffness_schedule(groups: Mapping[str, Sequence[Mapping[str, np.ndarray]]], path, *, bin_edges_m,
+def plot_stiffness_schedule(groups: Mapping[str, Sequence[Mapping[str, np.ndarray]]], path: PathLike | None = None,
+                            *, bin_edges_m,
                             segments: Mapping[str, Sequence[float]] | None = None,
                             ra_thresholds_m: Sequence[float] = (), stiffness_bounds_n_per_m: Sequence[float] = (),
-                            cot_clip: float = 5.0, title: str | None = None) -> Path:
+                            cot_clip: float = 5.0, title: str | None = None) -> Figure | Path:
     """c_virt (log, N/m), the schedule's R_a (mm) and CoT (-) along x0, each binned (``bin_edges_m``, m) and
     drawn as mean +- 1 std over runs; c_virt and R_a from the groups that record them, CoT of every group
     (inf bins left out; the axis ends at ``cot_clip`` x the largest group's median bin, so a stuck run's
@@ -101,4 +103,4 @@ def plot_stiffness_schedule(groups: Mapping[str, Sequence[Mapping[str, np.ndarra
     ax_t.set_ylim(0.0, top)
     for ax in (ax_c, ax_t):
         ax.legend(fontsize="small", loc="upper left")
-    return save_figure(fig, path)
+    return figure_or_png(fig, path)

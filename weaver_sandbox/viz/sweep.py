@@ -80,7 +80,7 @@ def _figure():
 
 
 def _heatmap(points, x, y, metric, path, title) -> Path:
-    from weaver_sandbox.viz.plots import save_figure
+    from weaver_sandbox.viz.output import save_figure
 
     xs, ys = _axis_values([p["params"][x] for p in points]), _axis_values([p["params"][y] for p in points])
     grid = np.full((len(ys), len(xs)), np.nan)
@@ -115,7 +115,7 @@ def _axis_values(values) -> list[str]:
 
 
 def _scatter(points, x, y, metric, path, title) -> Path:
-    from weaver_sandbox.viz.plots import save_figure
+    from weaver_sandbox.viz.output import save_figure
 
     fig, ax = _figure()
     xs = [p["params"][x] for p in points]
@@ -130,7 +130,7 @@ def _scatter(points, x, y, metric, path, title) -> Path:
 
 
 def _line(points, x, metric, path, title) -> Path:
-    from weaver_sandbox.viz.plots import save_figure
+    from weaver_sandbox.viz.output import save_figure
 
     pts = sorted(points, key=lambda p: p["params"][x])
     fig, ax = _figure()
@@ -144,7 +144,7 @@ def _line(points, x, metric, path, title) -> Path:
 
 
 def _bars(points, keys, metric, path, title) -> Path:
-    from weaver_sandbox.viz.plots import save_figure
+    from weaver_sandbox.viz.output import save_figure
 
     fig, ax = _figure()
     labels = [", ".join(f"{_label(k)}={yaml_scalar(p['params'].get(k))}" for k in keys) or "all" for p in points]
