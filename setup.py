@@ -26,7 +26,10 @@ setup(
     ],
     extras_require={
         "test": ["pytest>=8", "pytest-xdist>=3.5", "hypothesis>=6.100", "ruff>=0.5", "import-linter>=2.1",
-                 "mypy>=1.10"],
+                 "mypy>=1.10", "jupytext>=1.16", "nbformat>=5.9", "nbclient>=0.10", "ipykernel>=6.29"],
+        # the tutorials as notebooks: jupytext pairs tutorials/NN_x.py with a notebook, ipykernel runs it,
+        # nbclient executes one headless (jupytext --execute); bring your own front end (JupyterLab, VS Code)
+        "notebooks": ["jupytext>=1.16", "nbformat>=5.9", "nbclient>=0.10", "ipykernel>=6.29"],
         "dask": ["dask[distributed]>=2024.1"],
         "video": ["imageio>=2.30", "imageio-ffmpeg>=0.4"],  # MP4 output of weaver run --video (GIF needs none)
     },

@@ -256,6 +256,8 @@ print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
 # a) Pitch the body nose-down by 20 deg in fig_tilted_body. Which legs leave their workspace first
 #    (res.ok is False), and is it reach (res.reachable) or a joint limit? Move the feet 3 cm inward
 #    (smaller y2) and try again.
+#
 # b) Using kin.direction_to_control_angles, print (delta, beta) of all six legs for roll 10 deg.
 #    Why do the left and the right legs get opposite signs, and why do front, middle and rear agree?
+#
 # c) Finite differences: check one column of kin.jacobian(q) against (FK(q + h e_k) - FK(q - h e_k)) / 2h.

@@ -168,8 +168,10 @@ print(f"wrote 3 figures to {out}")
 #   a) Make a "tetrapod" gait: pattern="custom", duty_factor=2/3 and phase offsets so that the legs
 #      lift in the pairs (1, 5), (3, 4), (2, 6). Add it to PATTERNS' diagrams: are there always four
 #      feet on the ground? Is any pair of neighbouring legs in the air together?
+#
 #   b) In fig_bezier_swing, set the swing to start and end at zero velocity (use np.zeros(3) for the
 #      stance velocities). Plot the foot speed: what happens at lift-off and touchdown, and why would
 #      a real foot slip or stub its toe there?
+#
 #   c) Raise stride_frequency_hz to 1.5 in fig_stride_vs_velocity. Which gait now reaches 0.12 m/s,
 #      the paper's flat-ground speed (table IV)?

@@ -213,8 +213,11 @@ print(f"wrote {sorted(p.name for p in out.glob('03_*.png'))} to {out}")
 # %% [markdown]
 # ## Exercise
 # Keep c = 1044 N/m. Find omega0 (real time) and D such that, in a 1 Hz tripod gait,
+#
 #   (a) a touchdown load step reaches at least 90 % of its static deflection within the 0.5 s stance,
+#
 #   (b) the overshoot stays below 5 %, and
+#
 #   (c) the leg stays stable on a 5000 N/m contact with 2 ticks of force-estimation delay at 38 Hz.
 # Start from `weaver analyze impedance --grid --out results/ex03` (look at grid.png and delay.png), then
 # check your choice with `weaver analyze impedance --omega0 ... --damping ... --ground-stiffness 5000`.

@@ -260,10 +260,12 @@ print(f"wrote {sorted(p.name for p in out.glob('04_*.png'))} to {out}")
 # (a) Run both controllers on scenarios/rubble.yaml instead of flat (load_scenario("rubble", [...]),
 #     keep duration_s short, e.g. 12). Which controller now has the smaller roll/pitch variance, and by how
 #     much (eq. 23: metrics.variance_reduction_pct(imp_roll, pos_roll))?
+#
 # (b) The paper explains impedance control's higher CoT on flat ground by "additional movement of the legs
 #     due to impact forces". Make the virtual spring softer ("controller.leg_params.c_virt_n_per_m=500") and
 #     stiffer (3000): how do the body-frame foot heights and the CoT change? Which stiffness would you pick
 #     for a flat floor, and which for rubble (see the paper's discussion)?
+#
 # (c) The printout counts the swings the obstacle reflex raised on a floor without obstacles (none at the paper's
 #     setting). Lower its threshold ("controller.leg_params.obstacle_force_threshold_n", 10 N by default) until
 #     it fires: how many watts do the raised swings cost? Look at weaver_sandbox/core/controllers/impedance.py:

@@ -287,8 +287,10 @@ print(f"wrote {sorted(p.name for p in out.glob('05_*.png'))} to {out}")
 # (a) Put the slope on the diagonal (heading 45 deg). Now both roll and pitch change: are the two parts still
 #     (1 - k_1) times the slope's roll and pitch? Which rotation does the plug-in use for a diagonal slope,
 #     and why not the paper's product Rot_y Rot_x (read weaver_sandbox/core/controllers/inclination.py)?
+#
 # (b) Set the gains to their extremes with "controller.inclination_params.k_p1=1.0" (and k_r1): the body levels
 #     completely. Which joint limits or workspace edges does that hit at 15 deg, and at 25 deg? Why does the
 #     paper keep k_1 = 0.35 "to keep the leg inside of its workspace"?
+#
 # (c) Raise SLOPE_DEG step by step with inclination off and on, walking uphill. Where does each fail
 #     (status, slip, torque limits in result.metrics)? Compare with the paper: 20 deg without, 30 deg with.

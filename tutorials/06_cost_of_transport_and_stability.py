@@ -290,10 +290,13 @@ print(f"wrote {sorted(p.name for p in out.glob('06_*.png'))} to {out}")
 # (a) Reproduce the 20 deg row of table V (load "slope_20" the same way). The paper's position controller
 #     nearly fails there (CoT 301.9 +- 148.35): does the sandbox's? Look at foot_slip_m and
 #     torque_limit_hit_fraction in the metrics, and raise the angle until it does fail.
+#
 # (b) S_i depends on what you call "unstabilised". Compute it with impedance control *without* inclination
 #     as the reference. Which of the two plug-ins contributes most of the reduction on the blocks?
+#
 # (c) R_a scores a plain slope as "rough". Change the attitude the heights are rotated by (ra_attitude="body"
 #     in metrics.summarize, i.e. the body frame instead of the gravity-aligned one): what does R_a measure
 #     now on the slope, and on the blocks? Which definition would you use to adapt the impedance to the terrain?
+#
 # (d) Does S_i grow with the roughness? Raise max_height_m of the blocks (0.04 -> 0.06 -> 0.08) and plot
 #     S_roll and S_pitch against it. Where does the position controller start to get stuck (status, distance)?

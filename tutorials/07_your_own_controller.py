@@ -203,10 +203,12 @@ print(f"wrote {sorted(p.name for p in out.glob('07_*.png'))} to {out}")
 # ## Exercise
 # (a) Change CompliantPositionController so that it only yields (no reaching down: target >= 0). Does it
 #     still keep the body as level on the blocks? Which sign of dz does the impedance plug-in use more?
+#
 # (b) Make your own "stiff impedance" without writing any code: compare "impedance" with
 #     controller.leg_params.c_virt_n_per_m=3000 against the default 1044 N/m on flat ground and on the blocks
 #     (a --set applies to every controller; run weaver compare twice). The paper's discussion suggests
 #     "a high stiffness setting ... for flat hard terrain": does the sandbox agree?
+#
 # (c) Add an obstacle reflex to your plug-in that does better than the built-in one (tutorial 04, exercise (c)):
 #     return LegCommand(q, step_height_m=...) with a raised height for legs whose swing hits something.
 #     How do you tell a real obstacle from the load a foot still carries at lift-off?

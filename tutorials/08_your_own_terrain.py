@@ -233,9 +233,11 @@ print(f"wrote {sorted(p.name for p in out.glob('08_*.png'))} to {out}")
 # (a) Make the meadow bumpier step by step (amplitude_m up, correlation_m down). Validate first -- which
 #     limits does the file hit, and what do the messages say? At what amplitude does the robot get stuck
 #     (result.status "stuck") with impedance + inclination, and with "controller.leg=position"?
+#
 # (b) Make your own terrain type from tutorials/my_stairs.py: stairs going down again after the landing,
 #     or a ramp with steps on it (combine Ramp from weaver_sandbox/sim/terrain/components.py with Steps). Add
 #     its keys to the config class with limits, select it in a copy of my_stairs.yaml, and check that
 #     height_at matches the built bodies (tests/test_terrain_plugins.py does it with ray tests). How high a
 #     step does the robot climb with impedance + inclination, and with "controller.leg=position"?
+#
 # (c) Lower the friction to 0.5 and then 0.3. Which metric shows it first: foot_slip_m, the velocity, or the CoT?

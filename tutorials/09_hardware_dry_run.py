@@ -173,11 +173,14 @@ print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
 # ## Exercise
 # a) Inject Fault(FaultKind.HW_ERROR, 13, 32) (overload) in fault_run instead of the silent servo.
 #    Which exception ends the run, what does its message say, and which servos keep torque while holding?
+#
 # b) Set cfg's safe_state to "torque_off" (load_hardware_config(..., safe_state="torque_off")) and
 #    repeat fault_run: what changes for a robot standing on the floor?
+#
 # c) Run the physics bus with plant_rate_hz=38.0 (run_through_bus(..., plant_rate_hz=38.0)): goals now
 #    reach the simulation once per control period, like the direct run but late. How do the rise, the
 #    path gap and the tracking RMS change?
+#
 # d) In a shell, start `weaver hardware emulate --physics slope_20` and run `weaver hardware stand` against
 #    it; then `kill -STOP` the stand process for half a second. What does the run report, and why does
 #    the robot not fall although its servos stopped (e-manual, Bus Watchdog(98))?

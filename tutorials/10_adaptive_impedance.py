@@ -224,6 +224,8 @@ print(f"wrote {sorted(p.name for p in out.glob('10_*.png'))} to {out}")
 # (a) Make the schedule stiffen as fast as it softens (weaver compare ... --set
 #     controller.leg_params.stiffen_rate_per_s=1.5). Does it chatter between segments B and C? Count the
 #     switches (the plug-in's telemetry schedule_switches, or the c_virt column of a run's series.csv).
+#
 # (b) Move ra_soft_m below the flat-ground noise floor of R_a (about 0.5 mm here): what happens on flat ground?
+#
 # (c) Let the schedule also lower D on rough ground. Which line of `weaver analyze impedance` tells you whether
 #     that is safe?

@@ -12,6 +12,7 @@ same options. :func:`headless_unless_notebook` picks the Agg backend for a scrip
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -20,22 +21,36 @@ from matplotlib.figure import Figure
 
 from weaver_sandbox.viz.output import PathLike, save_figure
 
+_inline_ready = False  # the inline figure formatters are set up in this kernel
+
 
 def in_notebook() -> bool:
     """True inside a Jupyter kernel (an IPython shell with a kernel attached), False in a script or a
-    plain IPython terminal."""
-    try:
-        from IPython import get_ipython
-    except ImportError:  # IPython is not installed: certainly no kernel
+    plain IPython terminal. Costs nothing in a script: a kernel has imported IPython before any user code."""
+    ipython = sys.modules.get("IPython")
+    if ipython is None:
         return False
-    shell = get_ipython()
+    shell = ipython.get_ipython()
     return shell is not None and getattr(shell, "kernel", None) is not None
+
+
+def inline_figures() -> None:
+    """In a notebook, make a returned :class:`~matplotlib.figure.Figure` render as an image, also one made
+    without pyplot (``%matplotlib inline``, once per kernel); outside a notebook nothing. Without this a
+    kernel that has not yet drawn through pyplot shows such a Figure as the text ``<Figure size ...>``."""
+    global _inline_ready
+    if _inline_ready or not in_notebook():
+        return
+    sys.modules["IPython"].get_ipython().run_line_magic("matplotlib", "inline")
+    _inline_ready = True
 
 
 def headless_unless_notebook() -> None:
     """Select matplotlib's Agg backend (draw into files, never open a window) unless running in a notebook,
     whose inline backend shows the figures. Call before importing ``matplotlib.pyplot``."""
-    if not in_notebook():
+    if in_notebook():
+        inline_figures()
+    else:
         matplotlib.use("Agg")
 
 
@@ -53,6 +68,7 @@ def show(fig: Figure, path: PathLike, *, dpi: int = 110) -> Path:
     if in_notebook():
         from IPython.display import display
 
+        inline_figures()
         display(fig)
     import matplotlib.pyplot as plt
 

@@ -32,4 +32,9 @@ def figure_or_png(fig: Figure, path: PathLike | None, *, dpi: int = 120) -> Figu
     returned Figure inline; a script may change or save it), else ``fig`` written to ``path`` as PNG
     (:func:`save_figure`) and that path. A :class:`~matplotlib.figure.Figure` made without pyplot needs no
     closing: it is freed with its last reference."""
-    return fig if path is None else save_figure(fig, path, dpi=dpi)
+    if path is not None:
+        return save_figure(fig, path, dpi=dpi)
+    from weaver_sandbox.viz.notebook import inline_figures
+
+    inline_figures()  # in a notebook: render it as an image, not as "<Figure size ...>"
+    return fig
