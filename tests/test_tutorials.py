@@ -6,8 +6,9 @@ whose ``parameters`` cell sets ``ARGV``, the command line a notebook runs with (
 Each tutorial runs once here, in its quick variant where it has one (``--quick``: every step, shorter
 runs; the test checks the steps, not the numbers): as a notebook (jupytext -> nbformat -> nbclient, a
 python3 kernel) except the ones in ``SCRIPT_RUNS``, which keep the command-line path tested (``--out``
-alone, and ``--out`` with ``--quick``). Either way it must write at least one PNG into the folder it is
-given; a notebook must also show at least one figure inline (an ``image/png`` output).
+alone, and ``--out`` with ``--quick`` in a script that starts worker processes). Either way it must write
+at least one PNG into the folder it is given; a notebook must also show at least one figure inline (an
+``image/png`` output).
 """
 
 import os
@@ -22,8 +23,11 @@ ROOT = Path(__file__).resolve().parents[1]
 TUTORIALS = sorted((ROOT / "tutorials").glob("[0-9][0-9]_*.py"))
 QUICK = {p.stem for p in TUTORIALS if '"--quick"' in p.read_text()}  # add_argument("--quick", ...)
 REALTIME = {"09_hardware_dry_run"}  # drives an emulated servo bus paced by the wall clock
-#: Run as scripts (the argparse path): 01 with --out only, 09 with --out and --quick. The rest as notebooks.
-SCRIPT_RUNS = {"01_kinematics", "09_hardware_dry_run"}
+#: Run as scripts (the argparse path): 01 with --out only; 07 with --out and --quick, and it starts `weaver compare`'s
+#: worker processes, which re-import the script (multiprocessing's spawn). The rest as notebooks.
+SCRIPT_RUNS = {"01_kinematics", "07_your_own_controller"}
+#: An in-process `weaver compare` with worker processes: its code cells must not run when a worker re-imports the file.
+STARTS_WORKERS = re.compile(r'"compare".*"--workers"', re.S)
 PARAMETERS = re.compile(r'^# %% tags=\["parameters"\]\nARGV: list\[str\] = \[\]', re.M)
 
 
@@ -85,6 +89,10 @@ def test_tutorial_is_one_source_for_script_and_notebook(script):
     nb = jupytext.read(script, fmt="py:percent")
     assert nb.cells[0].cell_type == "markdown" and nb.cells[0].source.startswith("# Tutorial "), script.name
     assert sum(c.cell_type == "markdown" for c in nb.cells) >= 3, f"{script.name}: its prose is not in markdown cells"
+    if STARTS_WORKERS.search(text):  # spawn re-imports the script in each worker: its steps must stay guarded
+        at = next(i for i, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", []))
+        steps = [c for c in nb.cells[at + 1:] if c.cell_type == "code"]
+        assert steps and all(c.source.startswith('if __name__ == "__main__"') for c in steps), script.name
 
 
 def test_tutorials_readme_counts_the_tutorials():

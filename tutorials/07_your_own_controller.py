@@ -164,40 +164,46 @@ def compare(out, scope):
 # A script takes them from its command line (`--out DIR`, `--quick`);
 # a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
 # tests replace it), e.g. `ARGV = ["--quick"]`.
+#
+# The code cells below run only `if __name__ == "__main__"`, true in a script and in a notebook: `weaver compare`
+# starts worker processes that re-import this file (multiprocessing's spawn) and must find only its definitions.
 
 # %% tags=["parameters"]
 ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
 # %%
-parser = argparse.ArgumentParser(description="Tutorial 07 -- your own controller: a leg plug-in in a file of your own")
-parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-parser.add_argument("--quick", action="store_true",
-                    help="every step with half-length runs, in about half the time (what the test suite "
-                         "runs); the numbers then mean little")
-args = tutorial_args(parser, ARGV)
-scope = QUICK if args.quick else FULL
-out = Path(args.out).resolve()
-out.mkdir(parents=True, exist_ok=True)
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description="Tutorial 07 -- your own controller: a leg plug-in of your own")
+    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+    parser.add_argument("--quick", action="store_true",
+                        help="every step with half-length runs, in about half the time (what the test suite "
+                             "runs); the numbers then mean little")
+    args = tutorial_args(parser, ARGV)
+    scope = QUICK if args.quick else FULL
+    out = Path(args.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
 
 # %% [markdown]
 # ## 1.-3. The plug-in, its parameters, and what it sees
 # `tutorials/my_controller.py` is named relative to the repository root, so these steps run there.
 
 # %%
-cwd = os.getcwd()
-os.chdir(REPO)
-try:
-    inspect_plugin()
-    what_it_sees(out, scope.duration_s)
-finally:
-    os.chdir(cwd)
+if __name__ == "__main__":
+    cwd = os.getcwd()
+    os.chdir(REPO)
+    try:
+        inspect_plugin()
+        what_it_sees(out, scope.duration_s)
+    finally:
+        os.chdir(cwd)
 
 # %% [markdown]
 # ## 4. `weaver compare` against the built-ins
 
 # %%
-compare(out, scope)
-print(f"wrote {sorted(p.name for p in out.glob('07_*.png'))} to {out}")
+if __name__ == "__main__":
+    compare(out, scope)
+    print(f"wrote {sorted(p.name for p in out.glob('07_*.png'))} to {out}")
 
 # %% [markdown]
 # ## Exercise

@@ -178,23 +178,27 @@ def report(folder: Path, out: Path):
 # A script takes them from its command line (`--out DIR`, `--quick` or `--full`, `--from DIR`);
 # a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
 # tests replace it), e.g. `ARGV = ["--quick"]`.
+#
+# The code cells below run only `if __name__ == "__main__"`, true in a script and in a notebook: `weaver compare`
+# starts worker processes that re-import this file (multiprocessing's spawn) and must find only its definitions.
 
 # %% tags=["parameters"]
 ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
 # %%
-parser = argparse.ArgumentParser(description="Tutorial 10 -- designing an adaptive impedance")
-parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
-size = parser.add_mutually_exclusive_group()
-size.add_argument("--full", action="store_true", help="the 5-run, full-length comparison (hours)")
-size.add_argument("--quick", action="store_true",
-                  help="every step with a shorter testbed run and shorter compare runs, in about two thirds "
-                       "of the default's time (what the test suite runs); the numbers then mean little")
-parser.add_argument("--from", dest="from_dir", default=None, help="only the report of an earlier compare folder")
-a = tutorial_args(parser, ARGV)
-scope = FULL if a.full else QUICK if a.quick else DEFAULT
-out = Path(a.out).resolve()
-out.mkdir(parents=True, exist_ok=True)
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description="Tutorial 10 -- designing an adaptive impedance")
+    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs")
+    size = parser.add_mutually_exclusive_group()
+    size.add_argument("--full", action="store_true", help="the 5-run, full-length comparison (hours)")
+    size.add_argument("--quick", action="store_true",
+                      help="every step with a shorter testbed run and shorter compare runs, in about two thirds "
+                           "of the default's time (what the test suite runs); the numbers then mean little")
+    parser.add_argument("--from", dest="from_dir", default=None, help="only the report of an earlier compare folder")
+    a = tutorial_args(parser, ARGV)
+    scope = FULL if a.full else QUICK if a.quick else DEFAULT
+    out = Path(a.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
 
 # %% [markdown]
 # ## 1. The schedule's stability before any robot moves
@@ -202,22 +206,23 @@ out.mkdir(parents=True, exist_ok=True)
 # critical one. The paper's 1044 N/m keeps the project's margin of 2; softer does not.
 
 # %%
-if not a.from_dir:
+if __name__ == "__main__" and not a.from_dir:
     analyse(out)
 
 # %% [markdown]
 # ## 2. What the schedule sees: one run from the flat pad into segment A
 
 # %%
-if not a.from_dir:
+if __name__ == "__main__" and not a.from_dir:
     what_it_sees(out, scope.testbed_s)
 
 # %% [markdown]
 # ## 3. The comparison (`--from DIR`: only the report of an earlier compare folder)
 
 # %%
-report(Path(a.from_dir) if a.from_dir else compare(out, scope), out)
-print(f"wrote {sorted(p.name for p in out.glob('10_*.png'))} to {out}")
+if __name__ == "__main__":
+    report(Path(a.from_dir) if a.from_dir else compare(out, scope), out)
+    print(f"wrote {sorted(p.name for p in out.glob('10_*.png'))} to {out}")
 
 # %% [markdown]
 # ## Exercise
