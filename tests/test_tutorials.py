@@ -7,8 +7,8 @@ Each tutorial runs once here, in its quick variant where it has one (``--quick``
 runs; the test checks the steps, not the numbers): as a notebook (jupytext -> nbformat -> nbclient, a
 python3 kernel) except the ones in ``SCRIPT_RUNS``, which keep the command-line path tested (``--out``
 alone, and ``--out`` with ``--quick`` in a script that starts worker processes). Either way it must write
-at least one PNG into the folder it is given; a notebook must also show at least one figure inline (an
-``image/png`` output).
+as many PNGs into the folder it is given as tutorials/README.md says; a notebook must also show at least
+one figure inline (an ``image/png`` output).
 """
 
 import os
@@ -28,6 +28,10 @@ REALTIME = {"09_hardware_dry_run"}  # drives an emulated servo bus paced by the 
 SCRIPT_RUNS = {"01_kinematics", "07_your_own_controller"}
 #: An in-process `weaver compare` with worker processes: its code cells must not run when a worker re-imports the file.
 STARTS_WORKERS = re.compile(r'"compare".*"--workers"', re.S)
+README = (ROOT / "tutorials" / "README.md").read_text()
+#: tutorial file -> the figures it writes into its --out folder, from tutorials/README.md's "figures" column.
+ROW = re.compile(r"^\| \d\d \| `(\d\d_\w+\.py)`.*\| (\d+)[^|]*\| [^|]* \|$", re.M)  # ... | figures | time |
+FIGURES = {name: int(n) for name, n in ROW.findall(README)}
 PARAMETERS = re.compile(r'^# %% tags=\["parameters"\]\nARGV: list\[str\] = \[\]', re.M)
 
 
@@ -48,7 +52,7 @@ def test_tutorial_runs_as_a_headless_script(script, tmp_path):
     proc = subprocess.run([sys.executable, str(script), *argv(script, tmp_path)], env=env, capture_output=True,
                           text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert list(tmp_path.rglob("*.png")), f"{script.name} wrote no PNG into {tmp_path}"
+    assert len(list(tmp_path.glob("*.png"))) == FIGURES[script.name], "tutorials/README.md gives another count"
 
 
 def notebook(script: Path, args: list[str]):
@@ -73,7 +77,7 @@ def test_tutorial_runs_as_a_notebook(script, tmp_path):
     # The kernel starts in the tutorials folder, as Jupyter starts a notebook's kernel in the notebook's folder.
     NotebookClient(nb, kernel_name="python3", timeout=300,
                    resources={"metadata": {"path": str(script.parent)}}).execute(env=env)
-    assert list(tmp_path.rglob("*.png")), f"{script.name} wrote no PNG into {tmp_path}"
+    assert len(list(tmp_path.glob("*.png"))) == FIGURES[script.name], "tutorials/README.md gives another count"
     shown = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
              if "image/png" in o.get("data", {})]
     assert shown, f"{script.name} as a notebook showed no figure inline"
@@ -97,9 +101,9 @@ def test_tutorial_is_one_source_for_script_and_notebook(script):
 
 def test_tutorials_readme_counts_the_tutorials():
     """tutorials/README.md's table has one row per tutorial script, and its prose says how many there are."""
-    readme = (ROOT / "tutorials" / "README.md").read_text()
-    rows = re.findall(r"^\| (\d\d) \| `(\d\d_\w+\.py)`", readme, re.M)
+    rows = re.findall(r"^\| (\d\d) \| `(\d\d_\w+\.py)`", README, re.M)
     assert [name for _, name in rows] == [p.name for p in TUTORIALS]
+    assert sorted(FIGURES) == [p.name for p in TUTORIALS], "every row names its number of figures"
     words = {"ten": 10, "eleven": 11, "twelve": 12, "nine": 9}
-    said = re.search(r"^(\w+) tutorials, each one Python file", readme, re.M)
+    said = re.search(r"^(\w+) tutorials, each one Python file", README, re.M)
     assert said and words.get(said.group(1).lower()) == len(TUTORIALS), said
