@@ -34,6 +34,7 @@ OUT_DIR = "results/tutorial_01"
 LEG = WEAVER.leg  # link lengths of table III, metres
 
 
+# %%
 def draw_frames(ax, frames, scale=0.035):
     """Short red/green/blue arrows for the x/y/z axes of 4x4 frames (..., 4, 4)."""
     for h in frames.reshape(-1, 4, 4):
@@ -41,6 +42,7 @@ def draw_frames(ax, frames, scale=0.035):
             ax.quiver(*h[:3, 3], *(scale * h[:3, axis]), color=colour, linewidth=0.8)
 
 
+# %%
 def fig_one_leg(out):
     """1. FK of one leg in three poses, drawn in its Coxa frame with every DH frame."""
     poses = {"stretched q = 0": np.zeros(5),
@@ -65,11 +67,13 @@ def fig_one_leg(out):
     show(fig, out / "01_one_leg_frames.png")
 
 
+# %%
 def leg_points_body(q6):
     """Joint positions of all six legs in the body frame 1: (6, 6, 3)."""
     return kin.transform_points(kin.body_from_coxa()[:, None], kin.joint_positions(q6))
 
 
+# %%
 def draw_body(ax, h_world_body=None):
     """The hexagon through the six coxa joints (in the body frame, or moved by a 4x4 transform)."""
     ring = kin.body_from_coxa()[[0, 3, 4, 5, 2, 1, 0], :3, 3]  # fl, fr, mr, rr, rl, ml, back to fl
@@ -78,6 +82,7 @@ def draw_body(ax, h_world_body=None):
     ax.plot(*ring.T, "-", color="tab:gray", linewidth=2)
 
 
+# %%
 def fig_six_legs(out):
     """2. All six legs on the body: the same joint angles look mirrored because the Coxa frames are."""
     q_stance = kin.nominal_stance_q()
@@ -118,6 +123,7 @@ def fig_six_legs(out):
     show(fig, out / "02_six_legs.png")
 
 
+# %%
 def fig_tibia_up_down(out):
     """3. IK has two solutions for the knee; only "tibia up" respects the joint limits when standing."""
     target, down = np.array(WEAVER.nominal_foot_coxa_m), np.array([0.0, 0.0, 1.0])
@@ -137,6 +143,7 @@ def fig_tibia_up_down(out):
     show(fig, out / "03_tibia_up_down.png")
 
 
+# %%
 def fig_workspace(out):
     """4. Which foot positions in the plane x2 = 0 can be reached with a given tarsus direction?"""
     y, z = np.meshgrid(np.linspace(0.0, 0.42, 211), np.linspace(-0.15, 0.35, 251))
@@ -159,6 +166,7 @@ def fig_workspace(out):
     show(fig, out / "04_workspace_slice.png")
 
 
+# %%
 def fig_tilted_body(out):
     """5. Feet stay on flat ground while the body rolls and pitches; IK keeps every tarsus vertical."""
     h0 = kin.world_from_body([0.0, 0.0, WEAVER.nominal_body_height_m], 0.0, 0.0, 0.0)
@@ -194,6 +202,7 @@ def fig_tilted_body(out):
     show(fig, out / "05_tarsus_vertical_tilted_body.png", dpi=100)
 
 
+# %%
 def check_ik_round_trip(n=20000, seed=0):
     """IK then FK over random targets: how close do we get? (Prints the worst error.)"""
     rng = np.random.default_rng(seed)

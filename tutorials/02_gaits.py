@@ -43,6 +43,7 @@ LEG_LABELS = [f"{m.index} {m.name.replace('_', '-')}" for m in WEAVER.legs]
 DT = 1.0 / 380.0  # a fine clock for smooth plots (the robot itself runs at 38 Hz)
 
 
+# %%
 def walk(pattern, seconds, command=(0.08, 0.0, 0.0), warmup_s=3.0, **gait):
     """Run a gait engine with a constant command; return the states after a warm-up (ramp done)."""
     engine = GaitEngine(GaitParams(pattern=pattern, **gait))
@@ -52,6 +53,7 @@ def walk(pattern, seconds, command=(0.08, 0.0, 0.0), warmup_s=3.0, **gait):
     return engine, [engine.step(DT) for _ in range(int(seconds / DT))]
 
 
+# %%
 def fig_gait_diagrams(out):
     """1. Stance (black bars) and swing (gaps) of the six legs over two strides, per gait."""
     fig, axes = plt.subplots(len(PATTERNS), 1, figsize=(10, 8), sharex=True)
@@ -72,6 +74,7 @@ def fig_gait_diagrams(out):
     show(fig, out / "02_gait_diagrams.png")
 
 
+# %%
 def fig_bezier_swing(out):
     """2. One swing of the middle-left leg in the body frame: the curve, its control points, speed."""
     gp = GaitParams(pattern="tripod", step_height_m=0.04)
@@ -109,6 +112,7 @@ def fig_bezier_swing(out):
     show(fig, out / "02_bezier_swing.png")
 
 
+# %%
 def fig_stride_vs_velocity(out):
     """3. Stride length against commanded speed at 1 Hz; each gait saturates at the max stride."""
     v = np.linspace(0, 0.2, 81)

@@ -48,11 +48,13 @@ STRIDE_HZ = 1.0  # tripod stride frequency: each leg is 0.5 s in stance, 0.5 s i
 LOAD_N = co.stance_load_n()  # M g / 3: three legs carry the body in a tripod
 
 
+# %%
 def step_mm(imp, t, load_n=LOAD_N):
     """Foot displacement dz (mm) after the load step F_z = -load_n (N) at t = 0."""
     return 1e3 * np.squeeze(ct.step_response(co.transfer_function(imp) * (-load_n), timepts=t).outputs)
 
 
+# %%
 def fig_prestress(out):
     """2. Pre-stressing: the weight share as a load step, with and without gravity compensation."""
     imp = ImpedanceModel.paper(OPENSHC_TIME_SCALE)  # a fast reading, so the sag shows within 1 s
@@ -78,6 +80,7 @@ def fig_prestress(out):
     show(fig, out / "03_prestress.png")
 
 
+# %%
 def bode_and_step(out, name, title, impedances):
     """3. Bode magnitude (re 1/c) and load-step response for a family of impedances."""
     fig, (ax_b, ax_s) = plt.subplots(1, 2, figsize=(13, 4.8))
@@ -112,6 +115,7 @@ def bode_and_step(out, name, title, impedances):
     show(fig, out / name)
 
 
+# %%
 def fig_discretisation(out):
     """5. One RK4 step per tick vs the exact zero-order hold, at 38 Hz and at two slower rates."""
     imp = ImpedanceModel.paper(OPENSHC_TIME_SCALE)

@@ -42,6 +42,7 @@ from weaver_sandbox.viz import plots  # noqa: E402
 OUT_DIR = "results/tutorial_04"
 
 
+# %%
 @dataclass(frozen=True)
 class Scope:
     """How much the tutorial simulates: the length of each run and the stretch of it the foot-height figure
@@ -66,6 +67,7 @@ PAPER_TABLE_IV = {
 }
 
 
+# %%
 def run(leg, scope):
     """1.-2. Load the built-in flat scenario with two overrides and simulate it."""
     sc = load_scenario("flat", [f"controller.leg={leg}", f"duration_s={scope.duration_s}"])
@@ -75,6 +77,7 @@ def run(leg, scope):
     return result
 
 
+# %%
 def check_cot_by_hand(series, metrics):
     """3. Eq. (22), CoT = P / (m g v), recomputed from the raw series: it must match the metric."""
     t = series["t_s"]
@@ -86,6 +89,7 @@ def check_cot_by_hand(series, metrics):
           f"(metrics['cot'] = {metrics['cot']:.2f})")
 
 
+# %%
 def print_metrics(whole, steady):
     """3. The headline metrics, whole run and steady part, next to table IV."""
     rows = [("distance_m", "distance (m)", 1.0), ("mean_velocity_mps", "velocity (m/s)", 1.0),
@@ -101,6 +105,7 @@ def print_metrics(whole, steady):
         print(f"{label:20s}{cells}{ref:>22s}")
 
 
+# %%
 def fig_foot_heights(results, out, window, raised):
     """4. Foot heights of the left tripod's front leg and the right front leg, two views, both controllers;
     ``raised``: controller -> swings the obstacle reflex raised (count_raised_swings), named in the caption."""
@@ -133,6 +138,7 @@ def fig_foot_heights(results, out, window, raised):
     show(fig, out / "04_foot_heights.png")
 
 
+# %%
 def reflex_caption(raised):
     """The caption's last line: what this run's impedance swings show about the obstacle reflex."""
     if raised:
@@ -140,6 +146,7 @@ def reflex_caption(raised):
     return "The obstacle reflex never fired: no impedance swing rose above the step height (see the printout)"
 
 
+# %%
 def count_raised_swings(series, step_height_m):
     """4. Swings whose highest point is > 1 cm above the gait's step height: the impedance plug-in's obstacle
     reflex raised them (|F_t| above its threshold during the swing, section III-B)."""
@@ -148,6 +155,7 @@ def count_raised_swings(series, step_height_m):
     return int((peaks > step_height_m + 0.01).sum()), len(peaks)
 
 
+# %%
 def fig_power(results, out, steady):
     """3. Electrical power over time and the running CoT: where the energy goes."""
     fig, (ax_p, ax_v) = plt.subplots(2, 1, figsize=(11, 6), sharex=True)

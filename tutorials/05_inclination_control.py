@@ -51,6 +51,7 @@ H = WEAVER.nominal_body_height_m  # z_body of eq. 17
 STYLE = {False: dict(color="tab:red", label="inclination off"), True: dict(color="tab:green", label="inclination on")}
 
 
+# %%
 @dataclass(frozen=True)
 class Scope:
     """How much the tutorial simulates, in s of simulated time: the length of each of the six runs and the time
@@ -69,6 +70,7 @@ FULL = Scope()
 QUICK = Scope(duration_s=4.0, settled_s=3.0)  # judged over the last second, legs drawn at 3.5 s
 
 
+# %%
 def scenario(heading_deg, inclination, scope):
     """1. The built-in incline_static scenario, edited by overrides: every foot starts on the incline
     (run_up_m < 0 puts the start 1.5 m up the slope), the robot walks slowly forward at 5 cm/s. The leg
@@ -79,6 +81,7 @@ def scenario(heading_deg, inclination, scope):
         "command.forward_mps=0.05", f"duration_s={scope.duration_s}"])
 
 
+# %%
 def tarsus_angle_to_vertical_deg(series):
     """2. (N, 6) angle between each tarsus (tarsus joint -> foot) and world down, deg.
 
@@ -90,6 +93,7 @@ def tarsus_angle_to_vertical_deg(series):
     return np.degrees(np.arccos(np.clip(-d0[..., 2], -1.0, 1.0)))  # angle to (0, 0, -1)
 
 
+# %%
 def slope_attitude_deg(heading_deg):
     """3. Roll and pitch (deg) of a body lying flat on the slope, facing x0: its z1 axis is the ground normal
     n = (-sin a cos h, -sin a sin h, cos a); with R = Ry(pitch) Rx(roll): roll = asin(sin a sin h),
@@ -98,6 +102,7 @@ def slope_attitude_deg(heading_deg):
     return math.degrees(math.asin(math.sin(a) * math.sin(h))), -math.degrees(math.atan(math.tan(a) * math.cos(h)))
 
 
+# %%
 def uphill_offset_m(series, heading_deg):
     """3. Horizontal offset (m) of the body centre from the centroid of the six feet, along the uphill direction."""
     up = np.array([math.cos(math.radians(heading_deg)), math.sin(math.radians(heading_deg))])
@@ -105,6 +110,7 @@ def uphill_offset_m(series, heading_deg):
     return (series["body_pos_m"][:, :2] - centroid) @ up
 
 
+# %%
 def fig_tarsus(runs, out):
     """2. The tarsus angle to vertical over time, mean and spread over the six legs."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.2), sharey=True)
@@ -125,6 +131,7 @@ def fig_tarsus(runs, out):
     show(fig, out / "05_tarsus_alignment.png")
 
 
+# %%
 def fig_body_pose(runs, out):
     """3. Body roll and pitch over time against eq. 16's prediction (dotted)."""
     fig, axes = plt.subplots(2, 3, figsize=(14, 6.5), sharex=True, sharey=True)
@@ -150,6 +157,7 @@ def fig_body_pose(runs, out):
     show(fig, out / "05_body_pose.png")
 
 
+# %%
 def fig_body_shift(runs, out, settled_s):
     """3. Eq. 17: the body centre moves uphill toward the vertical through the feet."""
     a = math.radians(SLOPE_DEG)
@@ -175,6 +183,7 @@ def fig_body_shift(runs, out, settled_s):
     show(fig, out / "05_body_shift.png")
 
 
+# %%
 def fig_legs(runs, out, t_pick_s):
     """2. Like the paper's fig. 8: the legs drawn in the world at one instant, side view (slope ahead)
     and rear view (slope to the left), inclination off and on."""

@@ -47,6 +47,7 @@ PAPER_TABLE_V_10 = {"position only": {"cot": (30.36, 3.74)}, "impedance + inclin
 PAPER_S = {"segment A": (58.51, 63.66), "segments B-D": (88.01, 73.86)}
 
 
+# %%
 @dataclass(frozen=True)
 class Scope:
     """How much the tutorial simulates: the seeds per controller and the length of each run (s of simulated
@@ -74,6 +75,7 @@ FULL = Scope()
 QUICK = Scope(seeds=(0,), slope_s=5.0, blocks_s=5.0, blocks_seeds=(0, 1))  # windows 2.5-3.5 s and 2-3.5 s
 
 
+# %%
 def slope_run(leg, inclination, seed, duration_s):
     """2. The built-in slope_10 scenario, started 0.5 m up the incline so every tick is on the slope."""
     sc = load_scenario("slope_10", [f"controller.leg={leg}", f"controller.inclination={str(inclination).lower()}",
@@ -82,6 +84,7 @@ def slope_run(leg, inclination, seed, duration_s):
     return run_scenario(sc)
 
 
+# %%
 def blocks_run(leg, inclination, seed, duration_s):
     """3.-4. The flat scenario with its terrain replaced by a field of blocks 0.5-4 cm high from x = 0.3 m
     (a whole section is replaced by one override whose value is a YAML mapping)."""
@@ -91,6 +94,7 @@ def blocks_run(leg, inclination, seed, duration_s):
     return run_scenario(sc)
 
 
+# %%
 def print_table_v(steady, scope):
     """2. The table V row, sandbox beside paper, and the relative reduction the paper highlights."""
     print(f"\nTable V, 10 deg, walking up (steady part {scope.steady[0]:g}-{scope.steady[1]:g} s, "
@@ -121,6 +125,7 @@ def print_table_v(steady, scope):
           "human joystick operator, the battery and the carpet.")
 
 
+# %%
 def fig_cot_over_time(slope, out, steady_window):
     """1. CoT over a sliding 2 s window: one number per run hides where the energy goes."""
     fig, ax = plt.subplots(figsize=(10, 4.5))
@@ -141,6 +146,7 @@ def fig_cot_over_time(slope, out, steady_window):
     show(fig, out / "06_cot_over_time.png")
 
 
+# %%
 def ra_and_nesm(series):
     """4.-5. Per-tick R_a (m) and NESM (m), from the metrics module's building blocks."""
     # R_a from what the robot itself knows: FK of its joints and its IMU (not the physics engine's truth).
@@ -151,6 +157,7 @@ def ra_and_nesm(series):
     return ra, nesm
 
 
+# %%
 def fig_roughness_nesm(slope, blocks, out):
     """4.-5. R_a along x on blocks and on the slope; NESM over time on both (first run of each controller)."""
     fig, axes = plt.subplots(2, 2, figsize=(13, 7.5))

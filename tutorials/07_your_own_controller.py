@@ -56,6 +56,7 @@ CLASS = TARGET.split(":")[-1]
 BLOCKS = "terrain={type: blocks, start_x_m: 0.3, length_m: 1.0, min_height_m: 0.005, max_height_m: 0.04}"
 
 
+# %%
 @dataclass(frozen=True)
 class Scope:
     """How much the tutorial simulates: compare's runs per controller and the length (s of simulated time) of
@@ -70,6 +71,7 @@ FULL = Scope()
 QUICK = Scope(duration_s=3.0)
 
 
+# %%
 def inspect_plugin():
     """1.-2. Load the class from the file, list its parameters, and see a bad parameter rejected."""
     cls = registry.load(TARGET)
@@ -86,6 +88,7 @@ def inspect_plugin():
     print(f"  registered as 'compliant'; leg plug-ins now: {registry.available('leg')}")
 
 
+# %%
 def what_it_sees(out, duration_s):
     """3. One run on the blocks with a stiffer spring (a leg_params override), then the controller's inputs
     recomputed from the recorded series, and the foot heights that result."""
@@ -122,6 +125,7 @@ def what_it_sees(out, duration_s):
     show(fig, out / "07_what_my_controller_sees.png")
 
 
+# %%
 def compare(out, scope):
     """4. `weaver compare`, called in this process through click's test runner (the same as the shell command
     in the docstring). Working directory = the repository, so the relative file path resolves."""

@@ -48,6 +48,7 @@ MY_FILE = HERE / "my_terrain.yaml"
 STAIRS_FILE = HERE / "my_stairs.yaml"
 
 
+# %%
 def show_validation(out):
     """2. Three deliberately broken copies of the file, each with its one-line error."""
     good = yaml.safe_load(MY_FILE.read_text())
@@ -78,6 +79,7 @@ def show_validation(out):
     # (the same check happens for overrides: load_scenario(MY_FILE, ["terrain.amplitude_m=0.8"]) fails alike)
 
 
+# %%
 def fig_terrain(sc, series, out):
     """3. The meadow from above with the robot's path and footholds, and a side profile along the path."""
     # The same random stream the run used builds the same layout, without PyBullet.
@@ -121,6 +123,7 @@ def fig_terrain(sc, series, out):
     show(fig, out / "08_terrain_and_path.png")
 
 
+# %%
 def fig_felt(sc, series, out):
     """4. What the robot felt on its way: attitude (truth and IMU) and R_a along x."""
     x = series["body_pos_m"][:, 0]
@@ -146,6 +149,7 @@ def fig_felt(sc, series, out):
     show(fig, out / "08_what_the_robot_felt.png")
 
 
+# %%
 def own_terrain_type(out):
     """5. A new terrain type in one file (tutorials/my_stairs.py), selected by my_stairs.yaml, climbed."""
     sc = load_scenario(STAIRS_FILE)  # imports my_stairs.py and validates the section with its StairsConfig

@@ -55,6 +55,7 @@ from weaver_sandbox.viz.bus_comparison import plot_comparison  # noqa: E402
 OUT_DIR = "results/tutorial_09"
 
 
+# %%
 @dataclass(frozen=True)
 class Scope:
     """How long each part runs, in s: the stance ramp and the length of the dry run and the fault run (wall clock,
@@ -72,6 +73,7 @@ FULL = Scope()
 QUICK = Scope(stand_s=1.0, dry_run_s=0.5, fault_run_s=2.0, walk_s=4.0)
 
 
+# %%
 def dry_run(cfg, scope):
     """3. Read and guard, send nothing: the emulator's goal log stays empty, torque stays off."""
     robot = DynamixelRobot(cfg, dry_run=True)
@@ -81,6 +83,7 @@ def dry_run(cfg, scope):
     print(f"dry run: {len(robot.would_send)} goal sets computed, e.g. front_left joints {ticks[0].tolist()} ticks")
 
 
+# %%
 def fault_run(cfg, emu, scope):
     """5. Servo 24 goes silent after 0.5 s: bounded retries, then a safe stop (hold), torque off on exit."""
     with DynamixelRobot(cfg) as robot:  # injected once running: start-up may take long on a loaded machine
@@ -95,6 +98,7 @@ def fault_run(cfg, emu, scope):
     print(f"           {robot.torque_report.summary()}")
 
 
+# %%
 def plot_currents(direct, bus, out):
     """What the adapter read through dynamixel-sdk: femur currents carry the robot's weight and the steps."""
     fig, ax = plt.subplots(figsize=(9, 3.5))
@@ -108,6 +112,7 @@ def plot_currents(direct, bus, out):
     show(fig, out / "bus_currents.png", dpi=120)
 
 
+# %%
 def physics_run(out, scope):
     """5. slope_20 (its run-up shortened to 0.2 m) for scope.walk_s: directly in simulation, then through the bus."""
     overrides = ["terrain.run_up_m=0.2"]

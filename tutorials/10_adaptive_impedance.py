@@ -54,6 +54,7 @@ SCENARIOS = ("flat", "slope_20", "testbed")
 ADAPTIVE = "adaptive_impedance + inclination"
 
 
+# %%
 @dataclass(frozen=True)
 class Scope:
     """How much the tutorial simulates: the testbed run of step 2 (s of simulated time), and compare's runs per
@@ -72,6 +73,7 @@ FULL = Scope(runs=5, duration_s=None, plots=True)
 QUICK = Scope(testbed_s=4.0, duration_s=2.5)
 
 
+# %%
 def analyse(out: Path):
     """1. Every reachable stiffness on the contact loop; then a schedule the command refuses."""
     params = registry.load("adaptive_impedance").Params()
@@ -88,6 +90,7 @@ def analyse(out: Path):
           f"{bad.exit_code}: {bad.output.strip()}")
 
 
+# %%
 def what_it_sees(out: Path, testbed_s: float):
     """2. One run from the flat pad into segment A: the schedule softens as the front feet reach the blocks."""
     p = registry.load("adaptive_impedance").Params()
@@ -108,6 +111,7 @@ def what_it_sees(out: Path, testbed_s: float):
     show(fig, out / "10_schedule_first_steps.png", dpi=120)
 
 
+# %%
 def compare(out: Path, scope: Scope) -> Path:
     """3. `weaver compare` in this process through click's test runner (the shell command of the docstring)."""
     folder = out / "compare"
@@ -125,6 +129,7 @@ def compare(out: Path, scope: Scope) -> Path:
     return folder
 
 
+# %%
 def _runs(folder: Path, scenario: str):
     """{set label: [(metrics, run folder), ...]} of one scenario in a compare folder."""
     out = {}
@@ -134,10 +139,12 @@ def _runs(folder: Path, scenario: str):
     return out
 
 
+# %%
 def _num(v, digits: int = 3) -> str:
     return "-" if v is None else (v if isinstance(v, str) else f"{v:.{digits}g}")
 
 
+# %%
 def _stats(values) -> str:
     """Mean +- sample std of the finite values (a stuck run's "inf" counted apart)."""
     v = np.array([float(x) for x in values if x is not None and x != "inf"])
@@ -146,6 +153,7 @@ def _stats(values) -> str:
     return text + (f" (+{n_inf} inf)" if n_inf else "")
 
 
+# %%
 def report(folder: Path, out: Path):
     """CoT ratios on flat, traversals, S_i and CoT per segment on the testbed, and the fig.-12-like plot."""
     data = json.loads((folder / "comparison.json").read_text())
