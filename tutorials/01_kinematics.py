@@ -1,22 +1,29 @@
-"""Tutorial 01 -- kinematics of Weaver's 5-DoF leg.
+# %% [markdown]
+# # Tutorial 01 -- kinematics of Weaver's 5-DoF leg
+#
+# What you learn:
+#   1. forward kinematics (FK): joint angles -> foot position, with the DH frames of table I;
+#   2. the Coxa frame 2 of each leg (z2 points DOWN, y2 outward) and how six legs sit on the body;
+#   3. closed-form inverse kinematics (IK, eqs. 4-14): foot position + tarsus direction -> angles,
+#      with its two solutions "tibia up" (knee above, the standing pose) and "tibia down";
+#   4. where the leg can reach (a workspace slice) and what the joint limits cut away;
+#   5. why the redundant joints matter: the tarsus stays aligned with gravity while the body tilts.
+#
+# As a script, from the repository root:
+#
+# ```
+# Run:  python tutorials/01_kinematics.py --out results/tutorial_01   (writes five PNGs)
+# ```
 
-What you learn:
-  1. forward kinematics (FK): joint angles -> foot position, with the DH frames of table I;
-  2. the Coxa frame 2 of each leg (z2 points DOWN, y2 outward) and how six legs sit on the body;
-  3. closed-form inverse kinematics (IK, eqs. 4-14): foot position + tarsus direction -> angles,
-     with its two solutions "tibia up" (knee above, the standing pose) and "tibia down";
-  4. where the leg can reach (a workspace slice) and what the joint limits cut away;
-  5. why the redundant joints matter: the tarsus stays aligned with gravity while the body tilts.
-
-Run:  python tutorials/01_kinematics.py --out results/tutorial_01   (writes five PNGs, a few seconds)
-"""
-
+# %%
 import argparse
 from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")  # headless: draw into files, never open a window
+from weaver_sandbox.viz.notebook import headless_unless_notebook, show, tutorial_args
+
+headless_unless_notebook()  # a script draws into files (Agg); a notebook shows the figures inline
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -27,6 +34,7 @@ OUT_DIR = "results/tutorial_01"
 LEG = WEAVER.leg  # link lengths of table III, metres
 
 
+# %%
 def draw_frames(ax, frames, scale=0.035):
     """Short red/green/blue arrows for the x/y/z axes of 4x4 frames (..., 4, 4)."""
     for h in frames.reshape(-1, 4, 4):
@@ -34,6 +42,7 @@ def draw_frames(ax, frames, scale=0.035):
             ax.quiver(*h[:3, 3], *(scale * h[:3, axis]), color=colour, linewidth=0.8)
 
 
+# %%
 def fig_one_leg(out):
     """1. FK of one leg in three poses, drawn in its Coxa frame with every DH frame."""
     poses = {"stretched q = 0": np.zeros(5),
@@ -55,15 +64,16 @@ def fig_one_leg(out):
         ax.text(*foot, " foot ({:.3f}, {:.3f}, {:.3f}) m".format(*foot), fontsize=7)
     fig.suptitle("FK in the Coxa frame 2; arrows: x red, y green, z blue of frames 2, 3, 4, 5, 6, e")
     fig.tight_layout()
-    fig.savefig(out / "01_one_leg_frames.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "01_one_leg_frames.png")
 
 
+# %%
 def leg_points_body(q6):
     """Joint positions of all six legs in the body frame 1: (6, 6, 3)."""
     return kin.transform_points(kin.body_from_coxa()[:, None], kin.joint_positions(q6))
 
 
+# %%
 def draw_body(ax, h_world_body=None):
     """The hexagon through the six coxa joints (in the body frame, or moved by a 4x4 transform)."""
     ring = kin.body_from_coxa()[[0, 3, 4, 5, 2, 1, 0], :3, 3]  # fl, fr, mr, rr, rl, ml, back to fl
@@ -72,6 +82,7 @@ def draw_body(ax, h_world_body=None):
     ax.plot(*ring.T, "-", color="tab:gray", linewidth=2)
 
 
+# %%
 def fig_six_legs(out):
     """2. All six legs on the body: the same joint angles look mirrored because the Coxa frames are."""
     q_stance = kin.nominal_stance_q()
@@ -109,10 +120,10 @@ def fig_six_legs(out):
              ylabel="z1 (up) [m]", aspect="equal")
     rear.invert_xaxis()  # from behind, left is on the left
     fig.tight_layout()
-    fig.savefig(out / "02_six_legs.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "02_six_legs.png")
 
 
+# %%
 def fig_tibia_up_down(out):
     """3. IK has two solutions for the knee; only "tibia up" respects the joint limits when standing."""
     target, down = np.array(WEAVER.nominal_foot_coxa_m), np.array([0.0, 0.0, 1.0])
@@ -129,10 +140,10 @@ def fig_tibia_up_down(out):
     ax.axhline(WEAVER.nominal_body_height_m, color="tab:brown", linewidth=1)  # the ground
     ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
-    fig.savefig(out / "03_tibia_up_down.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "03_tibia_up_down.png")
 
 
+# %%
 def fig_workspace(out):
     """4. Which foot positions in the plane x2 = 0 can be reached with a given tarsus direction?"""
     y, z = np.meshgrid(np.linspace(0.0, 0.42, 211), np.linspace(-0.15, 0.35, 251))
@@ -152,10 +163,10 @@ def fig_workspace(out):
                  "outside them; white: unreachable. Star: nominal foot. beta > 0 tilts the foot inward, pushing "
                  "the tarsus joint outward.")
     fig.tight_layout()
-    fig.savefig(out / "04_workspace_slice.png", dpi=110)
-    plt.close(fig)
+    show(fig, out / "04_workspace_slice.png")
 
 
+# %%
 def fig_tilted_body(out):
     """5. Feet stay on flat ground while the body rolls and pitches; IK keeps every tarsus vertical."""
     h0 = kin.world_from_body([0.0, 0.0, WEAVER.nominal_body_height_m], 0.0, 0.0, 0.0)
@@ -188,10 +199,10 @@ def fig_tilted_body(out):
     axes[1, 0].set_ylabel("z0 (up) [m]")
     fig.suptitle("Body tilts, feet fixed on flat ground: IK with gravity per leg keeps every tarsus (red) vertical")
     fig.tight_layout()
-    fig.savefig(out / "05_tarsus_vertical_tilted_body.png", dpi=100)
-    plt.close(fig)
+    show(fig, out / "05_tarsus_vertical_tilted_body.png", dpi=100)
 
 
+# %%
 def check_ik_round_trip(n=20000, seed=0):
     """IK then FK over random targets: how close do we get? (Prints the worst error.)"""
     rng = np.random.default_rng(seed)
@@ -202,24 +213,60 @@ def check_ik_round_trip(n=20000, seed=0):
     print(f"IK->FK: {res.reachable.mean():.0%} of {n} random targets reachable, worst error {err.max():.1e} m")
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
-    out = Path(parser.parse_args().out)
-    out.mkdir(parents=True, exist_ok=True)
-    for make in (fig_one_leg, fig_six_legs, fig_tibia_up_down, fig_workspace, fig_tilted_body):
-        make(out)
-    check_ik_round_trip()
-    print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
+# %% [markdown]
+# ## Options
+# A script takes them from its command line (`--out DIR`);
+# a notebook has none and takes them from `ARGV` in the next cell (tagged `parameters`: papermill and the
+# tests replace it), e.g. `ARGV = ["--out", "/tmp/figures"]`.
 
+# %% tags=["parameters"]
+ARGV: list[str] = []  # the notebook's command line; a script reads sys.argv instead
 
-if __name__ == "__main__":
-    main()
+# %%
+parser = argparse.ArgumentParser(description="Tutorial 01 -- kinematics of Weaver's 5-DoF leg")
+parser.add_argument("--out", default=OUT_DIR, help="folder for the PNGs (default %(default)s)")
+out = Path(tutorial_args(parser, ARGV).out)
+out.mkdir(parents=True, exist_ok=True)
 
-# EXERCISE
+# %% [markdown]
+# ## 1. Forward kinematics of one leg, with every DH frame
+
+# %%
+fig_one_leg(out)
+
+# %% [markdown]
+# ## 2. The six Coxa frames on the body: the same joint angles look mirrored
+
+# %%
+fig_six_legs(out)
+
+# %% [markdown]
+# ## 3. Closed-form IK: two knees, "tibia up" and "tibia down"
+
+# %%
+fig_tibia_up_down(out)
+
+# %% [markdown]
+# ## 4. Where the leg can reach: a workspace slice
+
+# %%
+fig_workspace(out)
+
+# %% [markdown]
+# ## 5. The tarsi stay vertical while the body tilts; IK then FK round trip
+
+# %%
+fig_tilted_body(out)
+check_ik_round_trip()
+print(f"wrote {len(list(out.glob('*.png')))} PNGs to {out}")
+
+# %% [markdown]
+# ## Exercise
 # a) Pitch the body nose-down by 20 deg in fig_tilted_body. Which legs leave their workspace first
 #    (res.ok is False), and is it reach (res.reachable) or a joint limit? Move the feet 3 cm inward
 #    (smaller y2) and try again.
+#
 # b) Using kin.direction_to_control_angles, print (delta, beta) of all six legs for roll 10 deg.
 #    Why do the left and the right legs get opposite signs, and why do front, middle and rear agree?
+#
 # c) Finite differences: check one column of kin.jacobian(q) against (FK(q + h e_k) - FK(q - h e_k)) / 2h.

@@ -89,34 +89,40 @@ def comparison_markdown(summary: Mapping, s_table: Mapping, reference_label: str
     return "\n".join(lines)
 
 
+def _saved(figure_or_path: object) -> Path:
+    """A plot function's result when it was given a path: the PNG written."""
+    assert isinstance(figure_or_path, Path), "a plot given a path returns the Path it wrote"
+    return figure_or_path
+
+
 def comparison_plots(records: Sequence[RunRecord], folder: Path, reference_label: str) -> list[Path]:
     """Per scenario: metric comparison with error bars, roll/pitch, phase planes, and along-x CoT for
     terrains with segments."""
     from weaver_sandbox.viz import plots
 
-    written = []
+    written: list[Path] = []
     for sc, by_label in group_records(records).items():
         name = slug(sc)
         summaries = {label: [r.metrics for r in runs] for label, runs in by_label.items()}
-        written.append(plots.plot_metric_comparison(
+        written.append(_saved(plots.plot_metric_comparison(
             summaries, folder / f"metrics_{name}.png",
             metrics=("mean_power_w", "mean_velocity_mps", "cot", "roll_var_rad2", "pitch_var_rad2"),
-            title=f"{sc}: controllers compared (mean +- std over runs)"))
+            title=f"{sc}: controllers compared (mean +- std over runs)")))
         groups = {label: [r.series for r in runs if len(r.series.get("t_s", ())) >= 2]
                   for label, runs in by_label.items()}
         groups = {k: v for k, v in groups.items() if v}
         if not groups:
             continue
-        written.append(plots.plot_roll_pitch(groups, folder / f"roll_pitch_{name}.png",
-                                             title=f"{sc}: body roll and pitch"))
+        written.append(_saved(plots.plot_roll_pitch(groups, folder / f"roll_pitch_{name}.png",
+                                             title=f"{sc}: body roll and pitch")))
         segments = next((r.segments for runs in by_label.values() for r in runs if r.segments), None)
-        written.append(plots.plot_phase_planes(groups, folder / f"phase_planes_{name}.png", segments=segments,
-                                               title=f"{sc}: roll and pitch phase planes"))
+        written.append(_saved(plots.plot_phase_planes(groups, folder / f"phase_planes_{name}.png", segments=segments,
+                                               title=f"{sc}: roll and pitch phase planes")))
         if segments:
             band = next((lb for lb in groups if lb != reference_label), next(iter(groups)))
-            written.append(plots.plot_testbed_cot(groups, folder / f"cot_along_x_{name}.png",
+            written.append(_saved(plots.plot_testbed_cot(groups, folder / f"cot_along_x_{name}.png",
                                                   bin_edges_m=testbed_bins(segments), band=band, segments=segments,
-                                                  title=f"{sc}: CoT and roughness along x"))
+                                                  title=f"{sc}: CoT and roughness along x")))
     return written
 
 
