@@ -6,11 +6,10 @@ the same way.
 
 import shutil
 import subprocess
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from support.paths import REPO_ROOT as ROOT
 
 
 def test_mypy_reports_no_error():

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pybullet
@@ -22,8 +21,10 @@ from weaver_sandbox.core.termination import COMPLETED, DIVERGED
 from weaver_sandbox.studies.runner import build_scenario_controller, run_scenario
 from weaver_sandbox.studies.session import Simulation
 
+from support.paths import REPO_ROOT
+
 pytestmark = pytest.mark.sim
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO_ROOT
 
 
 def _scenario(seconds: float = 1.0, *overrides: str):
