@@ -71,7 +71,7 @@ def test_reset_with_a_seed_repeats_the_run_and_another_seed_gives_another():
         first = _observations(sim, 7)
         old = sim.robot
         again = _observations(sim, 7)
-        assert old.client is None and sim.robot is not old  # the old world was closed, a new one built
+        assert old.closed and sim.robot is not old  # the old world was closed, a new one built
         assert sim.scenario.seed == 7 and sim.base_scenario.seed == 0
         other = _observations(sim, 8)
         default = _observations(sim, None)
@@ -138,7 +138,7 @@ def test_the_context_manager_closes_the_physics_client_when_the_body_raises():
         client = sim.robot.client._client
         sim.step()
         raise KeyError("the body's own error")
-    assert sim.robot.client is None and not pybullet.isConnected(physicsClientId=client)
+    assert sim.robot.closed and not pybullet.isConnected(physicsClientId=client)
 
 
 class _Failing:

@@ -392,6 +392,11 @@ class SimRobot:
             self.client.disconnect()
             del self.client  # closed: no client left (getattr above makes close idempotent)
 
+    @property
+    def closed(self) -> bool:
+        """The physics client has been disconnected (:meth:`close`)."""
+        return getattr(self, "client", None) is None
+
     def __enter__(self) -> SimRobot:
         return self
 

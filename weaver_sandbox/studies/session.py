@@ -256,7 +256,7 @@ class Simulation:
                                "call reset() to start another")
         if run.failed:
             raise RuntimeError(f"a step raised ({run.failed}): call reset() to start another run")
-        if run.robot.client is None:
+        if run.robot.closed:
             raise RuntimeError("the simulation is closed: call reset() to start another run")
         return run
 
