@@ -67,11 +67,13 @@ class DynamixelRobot:
 
     One life cycle per object (open ... close); after a safety stop make a new one. ``clock`` (s,
     monotonic) and ``sleep`` are injectable for tests; ``imu`` overrides the configured plug-in.
+    ``tick_wait``: called by :meth:`step` instead of sleeping to the schedule (a lockstep bus: it returns
+    once the plant has stepped, :class:`~weaver_sandbox.hardware.emulator.link.LockstepWait`).
     """
 
     def __init__(self, config: HardwareConfig, *, dry_run: bool = False, imu: ImuSource | None = None,
                  read_poll_s: float = 0.001, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+                 sleep: Callable[[float], None] = time.sleep, tick_wait: Callable[[], None] | None = None) -> None:
         self.config = config
         self.dt_s = config.dt_s
         self.dry_run = dry_run
@@ -83,6 +85,7 @@ class DynamixelRobot:
         self._reader = None
         self._comm = CommWatch(config.comm_failure_window_s)
         self._tick = TickClock(self.dt_s, clock, sleep)
+        self._tick_wait = tick_wait
         self._failed_attempts = 0
         self._t0 = 0.0
         self._torque_on = False
@@ -231,8 +234,13 @@ class DynamixelRobot:
         self.last_goal_rad, self.last_goal_ticks = guarded.q_rad, ticks
 
     def step(self) -> None:
-        """Wait for the next tick at ``control_rate_hz``; a late tick resets the schedule (no catch-up burst)."""
-        self._tick.step()
+        """Wait for the next tick at ``control_rate_hz``; a late tick resets the schedule (no catch-up burst).
+        With ``tick_wait``: wait for the plant's step instead (no schedule, no overruns)."""
+        if self._tick_wait is None:
+            self._tick.step()
+        else:
+            self._tick_wait()
+            self._tick.times_s.append(self._clock())
 
     def set_pid_gains(self, p_gain, i_gain, d_gain) -> None:
         """(6, 5) or (5,) position gains in control-table units (K_P = P/128, K_I = I/65536, K_D = D/16)."""

@@ -80,9 +80,11 @@ def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float,
     """The same controller through dynamixel-sdk on ``weaver hardware emulate --physics`` (a subprocess).
 
     ``pacing="bus"`` (default): the simulation waits for an adapter starved by a loaded host, so the
-    comparison measures the bus timing, not the host's load; ``"wall"``: real-time, stalls included."""
+    comparison measures the bus timing, not the host's load; ``"wall"``: real-time, stalls included;
+    ``"lockstep"``: one simulation step per adapter cycle, which waits for it (equals
+    :func:`~weaver_sandbox.studies.lockstep.run_direct_lockstep` tick for tick)."""
     from weaver_sandbox.config.hardware import load_hardware_config
-    from weaver_sandbox.hardware.emulator.link import LinkClock
+    from weaver_sandbox.hardware.emulator.link import LinkClock, LockstepWait
     from weaver_sandbox.hardware.robot import DynamixelRobot
 
     with tempfile.TemporaryDirectory(prefix="weaver-bus-") as tmp:
@@ -99,7 +101,8 @@ def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float,
             cfg = load_hardware_config(port=port, imu=imu)
             clock = LinkClock(link)
             wall0 = time.perf_counter()
-            with DynamixelRobot(cfg, clock=clock, sleep=clock.sleep) as robot:
+            wait = LockstepWait(link) if pacing == "lockstep" else None
+            with DynamixelRobot(cfg, clock=clock, sleep=clock.sleep, tick_wait=wait) as robot:
                 result = run_loop(robot, walking_stack(cfg.dt_s, forward_mps, ramp_s, duration_s - ramp_s), duration_s)
                 stats = robot.tick_stats()
             wall = time.perf_counter() - wall0

@@ -95,7 +95,7 @@ def test_bus_pacing_waits_for_a_quiet_client():
     assert plant.now(2.1) > plant.bus_horizon_s + 2 * sim.dt_s  # and went on, without a burst
     assert plant.now(2.1) <= plant.bus_horizon_s + 11 * sim.dt_s
     with pytest.raises(ValueError, match="pacing"):
-        SimPlant(sim, plant.ids, CFG.direction_array(), CFG.zero_offset_array(), pacing="lockstep")
+        SimPlant(sim, plant.ids, CFG.direction_array(), CFG.zero_offset_array(), pacing="sometimes")
 
 
 @pytest.mark.sim

@@ -34,9 +34,10 @@ from weaver_sandbox.cli.options import check_seconds
 @click.option("--link", "link_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="With --physics: publish simulated time and IMU to this file (IMU plug-in "
                    "weaver_sandbox.hardware.emulator.link:LinkImu; a new file unless --overwrite).")
-@click.option("--pacing", type=click.Choice(["wall", "bus"]), default="wall", show_default=True,
+@click.option("--pacing", type=click.Choice(["wall", "bus", "lockstep"]), default="wall", show_default=True,
               help="With --physics: the simulation follows the wall clock (wall), or also waits for a client "
-                   "that went quiet for 50 ms (bus: only the bus timing differs from a direct simulation).")
+                   "that went quiet for 50 ms (bus: only the bus timing differs from a direct simulation), or "
+                   "steps once per sync write of goals, no clock at all (lockstep: deterministic, a HIL rig).")
 @click.option("--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="With --physics: write the simulation's ground truth per step to this .npz at the end "
                    "(a new file in an existing folder, unless --overwrite).")
@@ -118,7 +119,15 @@ def _physics_bus(cfg, scenario_name: str, overrides, plant, link_path, duration_
     from weaver_sandbox.studies.runner import SeriesRecorder, build_simulation, random_streams
 
     scenario = load_scenario_or_exit(scenario_name, [*overrides, f"sim.control_rate_hz={plant_rate_hz}"])
-    sim = build_simulation(scenario, random_streams(scenario.seed))
+    if pacing == "lockstep":  # the steppable session: its termination monitor and recorder run as in `weaver run`
+        from weaver_sandbox.studies.lockstep import SessionStepper
+        from weaver_sandbox.studies.session import Simulation
+
+        session = Simulation(scenario.model_copy(update={"duration_s": min(duration_s or 300.0, 300.0)}))
+        session.reset()
+        sim = SessionStepper(session)
+    else:
+        sim = build_simulation(scenario, random_streams(scenario.seed))
     capacity = int(np.ceil(min(duration_s or 300.0, 300.0) * plant_rate_hz)) + 1
     rec = SeriesRecorder(capacity)
 

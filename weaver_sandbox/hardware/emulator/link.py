@@ -87,3 +87,26 @@ class LinkClock:
             elif time.monotonic() - last_wall > self.stall_s:
                 return
             time.sleep(0.0005)
+
+
+class LockstepWait:
+    """The adapter's tick wait against a lockstep bus (``emulate --physics --pacing lockstep``): returns
+    once the simulated time published in the link file has moved on from where the previous call left
+    it -- the plant has run the one step of the goals just written -- so the next sync read sees that
+    step. Waits at most ``stall_s`` of wall time (emulator gone, write lost), then returns anyway."""
+
+    def __init__(self, path: str | Path, stall_s: float = 1.0, poll_s: float = 0.0002) -> None:
+        self._reader = LinkReader(path)
+        self.stall_s, self.poll_s = stall_s, poll_s
+        self._seen = self._reader.sim_time_s()
+        #: Calls that returned because of ``stall_s`` (the plant did not step).
+        self.stalls = 0
+
+    def __call__(self) -> None:
+        end = time.monotonic() + self.stall_s
+        while (now := self._reader.sim_time_s()) == self._seen:
+            if time.monotonic() > end:
+                self.stalls += 1
+                return
+            time.sleep(self.poll_s)
+        self._seen = now

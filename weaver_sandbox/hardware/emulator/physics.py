@@ -8,19 +8,23 @@ velocity and current come back into the tables (temperature follows from the cur
 emulator's thermal model). So currents carry gravity and contacts, and eq. 3's force estimate and
 the impedance controller mean through the hardware path what they mean in simulation.
 
-Time: the simulation is held (the robot stands in its settled stance, as if held by hand) until a
-client first switches torque on; from then on one simulation step runs whenever the simulated time
-lags the wall clock, so the simulation steps at its own rate while wall time advances. If the host
-cannot keep up, the lag is capped at ``max_lag_s`` and simulated time slips behind wall time (the
-real-time factor drops below 1); with ``pacing="bus"`` it also waits for a client that went
-quiet. The link file (:mod:`.link`) publishes simulated time and the
-IMU so a client can run on simulated time. A servo with torque off gets zero gains (no drive,
-only back-EMF braking and friction in the servo model).
+Time: the simulation is held (the robot stands in its settled stance, as if held by hand) until a client
+first switches torque on (the servos then report the settled simulation's currents); from then on one
+simulation step runs whenever the simulated time lags the wall clock, so the simulation steps at its own
+rate while wall time advances. If the host cannot keep up, the lag is capped at ``max_lag_s`` and
+simulated time slips behind wall time (the real-time factor drops below 1); with ``pacing="bus"`` it
+also waits for a client that went quiet. With ``pacing="lockstep"`` no clock steps the simulation: it
+advances exactly one control period per Goal Position sync write after torque on (one complete adapter
+cycle: sync read of the state, then sync write of the goals), inside the handling of that packet, so the
+next sync read returns the state after that step, whatever the host's timing (D-200). The link file
+(:mod:`.link`) publishes simulated time and the IMU so a client can run on simulated time.
+A servo with torque off gets zero gains (no drive, only back-EMF braking and friction in the servo model).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 
@@ -34,7 +38,35 @@ from weaver_sandbox.hardware.protocol import Addr
 #: move on, its watchdog fires). ``bus``: the simulation also waits while no packet arrived for
 #: ``bus_horizon_s`` of simulated time (a starved client does not fall behind the world: what differs
 #: from a direct simulation is the bus timing alone).
-PACINGS = ("wall", "bus")
+#: ``lockstep``: one simulation step per Goal Position sync write (after torque on), no wall clock at all.
+PACINGS = ("wall", "bus", "lockstep")
+
+
+class Stepper(Protocol):
+    """What :class:`SimPlant` steps: the PyBullet ``SimRobot`` of a scenario, or any object with the same
+    small surface (the studies' session wrapper). ``dt_s``: one control period (s)."""
+
+    dt_s: float
+
+    def read(self):
+        """The sensors now (:class:`~weaver_sandbox.core.interface.Observation`)."""
+        ...
+
+    def ground_truth(self):
+        """Ground truth now (needs ``qdot_rad_s`` (6, 5))."""
+        ...
+
+    def write_goal_positions(self, q_goal_rad: np.ndarray) -> None:
+        """(6, 5) goals (rad) for the next :meth:`step`."""
+        ...
+
+    def step(self) -> None:
+        """Advance exactly one control period."""
+        ...
+
+    def set_pid_gains(self, p_gain, i_gain, d_gain) -> None:
+        """(6, 5) position gains in control-table units."""
+        ...
 
 
 class SimPlant:
@@ -43,7 +75,7 @@ class SimPlant:
 
     ``on_step(obs, truth, q_goal_rad)`` is called after every simulation step (recording)."""
 
-    def __init__(self, sim, ids: list[int], direction: np.ndarray, zero_ticks: np.ndarray,
+    def __init__(self, sim: Stepper, ids: list[int], direction: np.ndarray, zero_ticks: np.ndarray,
                  link: LinkWriter | None = None, max_lag_s: float = 0.05,
                  on_step: Callable | None = None, pacing: str = "wall", bus_horizon_s: float = 0.05) -> None:
         if pacing not in PACINGS:
@@ -79,10 +111,8 @@ class SimPlant:
     def pace(self, wall_s: float) -> float:
         """One simulation step if simulated time lags ``wall_s`` (after the first torque on)."""
         t_sim = self.steps * self.dt_s
-        if not self.started:
-            if not any(s.torque_on for s in self._servos.values()):
-                return t_sim
-            self.started, self._offset_s, self._wall_start_s = True, wall_s - t_sim, wall_s
+        if self.pacing == "lockstep" or not self._start(wall_s):
+            return t_sim
         if self.pacing == "bus" and t_sim >= self._heard_s + self.bus_horizon_s:
             self._offset_s = wall_s - t_sim  # the host is late: the world waits for it
             return t_sim
@@ -93,8 +123,27 @@ class SimPlant:
             self._step(wall_s)
         return self.steps * self.dt_s
 
+    def _start(self, wall_s: float) -> bool:
+        """Whether the simulation runs: it starts at the first torque on seen."""
+        if not self.started and any(s.torque_on for s in self._servos.values()):
+            t_sim = self.steps * self.dt_s
+            self.started, self._offset_s, self._wall_start_s = True, wall_s - t_sim, wall_s
+            self._present([self._servos[i] for i in self.ids], self.obs, self.sim.ground_truth())
+        return self.started
+
     def heard(self, t_s: float) -> None:
         self._heard_s = t_s
+
+    def received(self, packet, wall_s: float) -> bool:
+        """Lockstep: a Goal Position sync write after torque on runs one simulation step with its goals."""
+        if self.pacing != "lockstep" or not self._start(wall_s):
+            return False
+        if packet.instruction != pr.Instruction.SYNC_WRITE or not packet.crc_ok or len(packet.params) < 4:
+            return False
+        if pr.le_int(packet.params[0:2]) != Addr.GOAL_POSITION:
+            return False
+        self._step(wall_s)
+        return True
 
     def advance(self, servos: dict[int, EmulatedServo], t_s: float) -> None:
         self._servos = servos  # the state itself is set by each simulation step
@@ -115,16 +164,20 @@ class SimPlant:
         self.steps += 1
         self.obs = obs = self.sim.read()
         truth = self.sim.ground_truth()
-        ticks = self._ticks(obs.q_rad.ravel())
-        qdot = self.direction * truth.qdot_rad_s.ravel()
-        current = self.direction * obs.current_a.ravel()
-        for k, s in enumerate(servos):
-            s.position_ticks, s.velocity_rad_s, s.current_a = float(ticks[k]), float(qdot[k]), float(current[k])
+        self._present(servos, obs, truth)
         if self.link is not None:
             self.link.publish(self.steps * self.dt_s, wall_s, obs.imu_roll_rad, obs.imu_pitch_rad,
                               obs.imu_rate_rad_s, self.real_time_factor(wall_s))
         if self.on_step is not None:
             self.on_step(obs, truth, q_goal)
+
+    def _present(self, servos: list[EmulatedServo], obs, truth) -> None:
+        """The simulation's present position, velocity and current into the servos (their tables follow)."""
+        ticks = self._ticks(obs.q_rad.ravel())
+        qdot = self.direction * truth.qdot_rad_s.ravel()
+        current = self.direction * obs.current_a.ravel()
+        for k, s in enumerate(servos):
+            s.position_ticks, s.velocity_rad_s, s.current_a = float(ticks[k]), float(qdot[k]), float(current[k])
 
     def _apply_gains(self, servos: list[EmulatedServo]) -> None:
         """Position P/I/D from each control table, zero where torque is off; sent only when they change."""

@@ -43,6 +43,12 @@ class Plant(Protocol):
         """A packet arrived at emulator time ``t_s``."""
         ...
 
+    def received(self, packet, wall_s: float) -> bool:
+        """``packet`` (a :class:`~weaver_sandbox.hardware.protocol.Packet`) was just handled at wall time
+        ``wall_s``; True if the plant advanced because of it (lockstep: the goals of a sync write applied,
+        one step run), so the bus publishes the new present values before it handles the next packet."""
+        ...
+
     def advance(self, servos: dict[int, EmulatedServo], t_s: float) -> None:
         """Update each servo's ``position_ticks``, ``velocity_rad_s``, ``current_a`` up to time ``t_s``."""
         ...
@@ -71,6 +77,9 @@ class FirstOrderPlant:
 
     def heard(self, t_s: float) -> None:
         pass
+
+    def received(self, packet, wall_s: float) -> bool:
+        return False
 
     def advance(self, servos: dict[int, EmulatedServo], t_s: float) -> None:
         for s in servos.values():

@@ -120,7 +120,8 @@ class ServoBusEmulator:
                 replies = []
                 if packets or t_s - last_advance >= IDLE_ADVANCE_S:
                     self._bus.advance(t_s)
-                    replies = [r for p in packets for r in self._bus.handle(p, t_s)]
+                    replies = self._handle(packets, t_s)
+                    t_s = self._bus.plant.now(self.wall())
                     if packets:
                         self._bus.plant.heard(t_s)
                     self.packets_received += len(packets)
@@ -130,6 +131,18 @@ class ServoBusEmulator:
             if not outbox:  # answer first, then let the plant work (one simulation step at most)
                 with self._lock:
                     self._bus.plant.pace(self.wall())
+
+    def _handle(self, packets: list[pr.Packet], t_s: float) -> list[_Reply]:
+        """Answer ``packets`` in order; a plant that advances on a packet (lockstep) does so before the
+        next one is handled, and the servos' present values follow it at once."""
+        replies: list[_Reply] = []
+        plant = self._bus.plant
+        for p in packets:
+            replies += self._bus.handle(p, t_s)
+            if plant.received(p, self.wall()):
+                t_s = plant.now(self.wall())
+                self._bus.advance(t_s)
+        return replies
 
     @staticmethod
     def _schedule(outbox: list[tuple[float, bytes]], replies: list[_Reply], t_s: float) -> None:
