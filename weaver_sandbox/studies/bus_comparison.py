@@ -76,13 +76,14 @@ def run_direct(scenario, duration_s: float, forward_mps: float, ramp_s: float) -
 
 
 def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float, forward_mps: float,
-                    ramp_s: float, plant_rate_hz: float = 114.0, pacing: str = "bus") -> RunRecord:
+                    ramp_s: float, plant_rate_hz: float | None = None, pacing: str = "bus") -> RunRecord:
     """The same controller through dynamixel-sdk on ``weaver hardware emulate --physics`` (a subprocess).
 
     ``pacing="bus"`` (default): the simulation waits for an adapter starved by a loaded host, so the
     comparison measures the bus timing, not the host's load; ``"wall"``: real-time, stalls included;
     ``"lockstep"``: one simulation step per adapter cycle, which waits for it (equals
-    :func:`~weaver_sandbox.studies.lockstep.run_direct_lockstep` tick for tick)."""
+    :func:`~weaver_sandbox.studies.lockstep.run_direct_lockstep` tick for tick). ``plant_rate_hz``: the
+    emulator's steps per second (None: its default, 114 Hz clocked, the adapter's rate in lockstep)."""
     from weaver_sandbox.config.hardware import load_hardware_config
     from weaver_sandbox.hardware.emulator.link import LinkClock, LockstepWait
     from weaver_sandbox.hardware.robot import DynamixelRobot
@@ -90,8 +91,10 @@ def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float,
     with tempfile.TemporaryDirectory(prefix="weaver-bus-") as tmp:
         link, record = Path(tmp) / "link.bin", Path(tmp) / "truth.npz"
         cmd = [sys.executable, "-m", "weaver_sandbox", "hardware", "emulate", "--physics", scenario_name,
-               "--link", str(link), "--record", str(record), "--plant-rate-hz", str(plant_rate_hz), "--pacing", pacing,
+               "--link", str(link), "--record", str(record), "--pacing", pacing,
                "--duration", str(60.0 + 20.0 * duration_s)]
+        if plant_rate_hz is not None:
+            cmd += ["--plant-rate-hz", str(plant_rate_hz)]
         for o in overrides:
             cmd += ["--set", o]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)

@@ -64,12 +64,15 @@ class SessionStepper:
 def run_direct_lockstep(scenario, duration_s: float, forward_mps: float, ramp_s: float, config) -> RunRecord:
     """The walking stack of :func:`~weaver_sandbox.studies.bus_comparison.walking_stack` on the session of
     ``scenario`` directly, behind the protocol's rounding of hardware ``config``, for ``duration_s``.
-    ``adapter``: what the adapter would record (run_loop's keys); ``series``: the session's ground truth."""
+    ``adapter``: what the adapter would record (run_loop's keys); ``series``: the session's ground truth.
+    The simulation's control rate is the config's (one adapter cycle, one step), as on the lockstep bus."""
     def factory(_scenario, dt_s, _rng, _params):
         return BusRounding(walking_stack(config.dt_s, forward_mps, ramp_s, duration_s - ramp_s), config, dt_s)
 
     wall0 = time.perf_counter()
-    with Simulation(scenario.model_copy(update={"duration_s": duration_s}), controller=factory) as sim:
+    sim_keys = scenario.sim.model_copy(update={"control_rate_hz": config.control_rate_hz})
+    scenario = scenario.model_copy(update={"duration_s": duration_s, "sim": sim_keys})
+    with Simulation(scenario, controller=factory) as sim:
         sim.reset()
         sim.robot.set_pid_gains(*(np.full((6, 5), g) for g in POWER_UP_GAINS))  # as the plant's first step
         while not sim.done:

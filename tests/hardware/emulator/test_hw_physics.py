@@ -1,8 +1,10 @@
 """The physics-backed servo bus: a simulation behind the pty, driven through dynamixel-sdk.
 
 A fake simulation checks the plant's pacing (held until torque on, one step per lag, slip when the
-host cannot keep up); a short PyBullet run checks that currents carry gravity through the bus; the
-slow acceptance run climbs slope_20 through the bus and directly and compares the rise.
+host cannot keep up) and the lockstep stepping (one step per goal sync write, no clock); a short
+PyBullet run checks that currents carry gravity through the bus; lockstep bus runs of slope_20 equal
+the direct session tick for tick (2.5 s here, 12 s twice in the slow acceptance run); the clocked
+pacings keep a smoke test.
 """
 
 import subprocess
@@ -16,10 +18,12 @@ from weaver_sandbox.cli import main
 from weaver_sandbox.config.hardware import load_hardware_config
 from weaver_sandbox.config.scenario import load_scenario
 from weaver_sandbox.core.interface import Observation
+from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.emulator.physics import SimPlant
 from weaver_sandbox.hardware.emulator.servo import EmulatedServo, ServoSetup
 from weaver_sandbox.hardware.protocol import Addr
 from weaver_sandbox.studies.bus_comparison import compare, run_direct, run_through_bus
+from weaver_sandbox.studies.lockstep import differences, run_direct_lockstep
 
 pytestmark = pytest.mark.realtime  # paced by the wall clock (select with -m realtime)
 
@@ -108,34 +112,85 @@ def test_physics_bus_reports_gravity_loaded_currents_and_ends_with_torque_off():
     assert run.series["t_s"][-1] >= 2.0
 
 
-# One climb of slope_20 varies strongly from run to run (forward progress 0.15-0.38 m for the same command):
-# the direct simulation alone, seeds 0-9, rises 0.42-1.75 x seed 0's rise over the same 11 s walk, and nine
-# bus runs of seed 0 on an idle machine rose 0.47-1.28 x (D-076, docs/design/hardware.md).
-# A bus run is therefore judged against that spread, widened for the tail of a ten-sample range; a bus
-# that does not walk (rise and progress near 0) still fails. The earlier band, 20 % of seed 0's rise,
-# missed in 3 of those 9.
-RISE_RATIO_BAND = (0.3, 2.0)
+def _packet(instruction, addr, body=b""):
+    return pr.Packet(pr.BROADCAST_ID, instruction, pr.le_bytes(addr, 2) + pr.le_bytes(4, 2) + body)
+
+
+def test_lockstep_steps_once_per_goal_sync_write_after_torque_on_and_never_on_the_clock():
+    sim, plant, servos = _plant_and_servos(pacing="lockstep")
+    write = _packet(pr.Instruction.SYNC_WRITE, Addr.GOAL_POSITION)
+    assert not plant.received(write, 1.0) and sim.steps == 0  # torque off: held
+    for s in servos.values():
+        s.table[Addr.TORQUE_ENABLE] = 1
+        s.table[Addr.GOAL_POSITION:Addr.GOAL_POSITION + 4] = (2148).to_bytes(4, "little")
+    for wall in (1.0, 5.0, 100.0):
+        assert plant.pace(wall) == 0.0  # the wall clock never steps it
+    assert not plant.received(_packet(pr.Instruction.SYNC_READ, Addr.INDIRECT_DATA_1), 100.0)
+    assert not plant.received(_packet(pr.Instruction.SYNC_WRITE, Addr.TORQUE_ENABLE), 100.0)
+    assert plant.received(write, 100.0) and sim.steps == 1 and plant.now(0.0) == pytest.approx(sim.dt_s)
+    assert servos[11].position_ticks == pytest.approx(2148, abs=1e-6)  # the goals of that write went in
+    assert plant.received(write, 100.0) and sim.steps == 2
+
+
+def _equal_within_rounding(direct, bus):
+    """The adapter's records of two runs: same length, same times, positions and goals within one encoder
+    tick, currents within one current unit (measured: 0 everywhere); the body path within 1 mm."""
+    gaps = differences(direct.adapter, bus.adapter)
+    assert gaps["length_gap"] == 0 and gaps["t_s"] == 0.0, gaps
+    assert gaps["q_rad"] <= 1 and gaps["q_goal_rad"] <= 1 and gaps["current_a"] <= 1, gaps
+    n = len(bus.series["t_s"])
+    assert np.abs(direct.series["body_pos_m"][:n] - bus.series["body_pos_m"]).max() < 1e-3
+    return gaps
+
+
+LOCKSTEP_OVERRIDES = ["terrain.run_up_m=0.2"]
+
+
+def _direct_lockstep(duration_s):
+    scenario = load_scenario("slope_20", LOCKSTEP_OVERRIDES)
+    return run_direct_lockstep(scenario, duration_s, 0.1, 1.0, CFG)
+
+
+@pytest.mark.sim
+def test_lockstep_bus_equals_the_direct_simulation_tick_for_tick():
+    """2.5 s of slope_20 (impedance + inclination) through a lockstep bus: what the adapter read and sent
+    is the direct session's behind the protocol's rounding, tick for tick."""
+    direct = _direct_lockstep(2.5)
+    bus = run_through_bus("slope_20", LOCKSTEP_OVERRIDES, 2.5, 0.1, 1.0, pacing="lockstep")
+    assert len(bus.adapter["t_s"]) == int(np.ceil(2.5 * CFG.control_rate_hz))  # none lost or doubled
+    _equal_within_rounding(direct, bus)
+    assert "torque off confirmed by all 30 servos" in bus.bus_summary and "stop: none" in bus.bus_summary
 
 
 @pytest.mark.slow
 @pytest.mark.sim
-def test_slope_20_climb_through_the_bus_matches_the_simulation():
-    """Acceptance (issue 16): impedance + inclination on slope_20 climbs through the bus as the direct
-    simulation does (rise within the simulation's own run-to-run spread), at >= 37 Hz, and ends with
-    torque off."""
-    overrides, duration_s, ramp_s = ["terrain.run_up_m=0.2"], 12.0, 1.0
-    direct = run_direct(load_scenario("slope_20", overrides), duration_s, 0.1, ramp_s)
-    low, high = RISE_RATIO_BAND
-    # A second attempt for the tail beyond the measured spread (a regression fails both; both summaries shown).
-    summaries = []
-    for _attempt in range(2):
-        bus = run_through_bus("slope_20", overrides, duration_s, 0.1, ramp_s)
-        summaries.append(compare(direct, bus, walk_from_s=ramp_s))
-        if low <= summaries[-1]["rise_ratio"] <= high:
-            break
-    assert summaries[-1]["direct"]["rise_m"] > 0.01  # it does climb
-    assert low <= summaries[-1]["rise_ratio"] <= high, summaries
-    assert summaries[-1]["bus"]["distance_m"] > 0.05, summaries  # and walks forward, through the bus
+def test_slope_20_climb_through_a_lockstep_bus_is_the_direct_climb():
+    """Acceptance (issues 16, 29): impedance + inclination climbing slope_20 for 12 s through a lockstep
+    bus twice gives identical records, equal to the direct session's tick for tick; it climbs and walks."""
+    duration_s = 12.0
+    direct = _direct_lockstep(duration_s)
+    first, second = (run_through_bus("slope_20", LOCKSTEP_OVERRIDES, duration_s, 0.1, 1.0, pacing="lockstep")
+                     for _ in range(2))
+    for key in ("t_s", "q_rad", "q_goal_rad", "current_a"):
+        assert np.array_equal(first.adapter[key], second.adapter[key]), key
+    assert np.array_equal(first.series["body_pos_m"], second.series["body_pos_m"])
+    print(_equal_within_rounding(direct, first))
+    summary = compare(direct, first, walk_from_s=1.0)
+    assert summary["direct"]["rise_m"] > 0.01 and summary["bus"]["distance_m"] > 0.05, summary
+    assert "torque off confirmed by all 30 servos" in first.bus_summary
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("pacing", ["wall", "bus"])
+def test_asynchronous_pacings_walk_at_rate_and_end_with_torque_off(pacing):
+    """Smoke test of the clocked pacings: the robot walks on flat ground through the bus at >= 37 Hz and
+    torque off is confirmed. How far a run lands from the direct one is reported, not asserted (D-201)."""
+    direct = run_direct(load_scenario("flat"), 3.0, 0.1, 1.0)
+    bus = run_through_bus("flat", [], 3.0, 0.1, 1.0, pacing=pacing)
+    summary = compare(direct, bus, walk_from_s=1.0)
+    print(pacing, {k: round(v, 3) for k, v in summary["bus"].items() if isinstance(v, float)},
+          "direct distance", round(summary["direct"]["distance_m"], 3), "path gap", round(summary["max_path_gap_m"], 3))
+    assert summary["bus"]["distance_m"] > 0.03, summary
     assert bus.tick_rate_hz >= 37.0, bus.bus_summary
     assert "torque off confirmed by all 30 servos" in bus.bus_summary
 

@@ -19,6 +19,9 @@ from weaver_sandbox.cli.hardware.connection import CONFIG_OPTION, load_config
 from weaver_sandbox.cli.hardware.files import npz_path, output_file, overwrite_option, write_npz
 from weaver_sandbox.cli.options import check_seconds
 
+#: Simulation steps per second of the clocked pacings (three per tick of the 38 Hz adapter).
+DEFAULT_PLANT_RATE_HZ = 114.0
+
 
 @click.command("emulate")
 @CONFIG_OPTION
@@ -29,8 +32,9 @@ from weaver_sandbox.cli.options import check_seconds
               help="Serve the 30 servos of a PyBullet simulation of this scenario (gravity, contacts, servo "
                    "model), paced to real time, instead of unloaded servos.")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Scenario override (with --physics).")
-@click.option("--plant-rate-hz", type=float, default=114.0, show_default=True,
-              help="With --physics: simulation steps per second between which goals and present values change.")
+@click.option("--plant-rate-hz", type=float, default=None,
+              help="With --physics: simulation steps per second between which goals and present values change "
+                   "[default: 114; lockstep: the hardware config's control_rate_hz, one step = one adapter cycle].")
 @click.option("--link", "link_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="With --physics: publish simulated time and IMU to this file (IMU plug-in "
                    "weaver_sandbox.hardware.emulator.link:LinkImu; a new file unless --overwrite).")
@@ -46,7 +50,7 @@ from weaver_sandbox.cli.options import check_seconds
               help="Stop after this many seconds (default: until Ctrl-C / SIGTERM).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the start pose and faults.")
 def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: str | None, overrides: tuple[str, ...],
-            plant_rate_hz: float, pacing: str, link_path: Path | None, record: Path | None, overwrite: bool,
+            plant_rate_hz: float | None, pacing: str, link_path: Path | None, record: Path | None, overwrite: bool,
             duration_s: float | None, seed: int) -> None:
     """Emulate the configured 30 servos on a pseudo-terminal until Ctrl-C / SIGTERM; prints the port to use."""
     from weaver_sandbox.hardware.emulator.faults import parse_fault
@@ -62,6 +66,8 @@ def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: st
     check_seconds("--duration", duration_s)
     if seed < 0:
         raise UserInputError(f"--seed must be >= 0, got {seed}")
+    if plant_rate_hz is None:
+        plant_rate_hz = cfg.control_rate_hz if pacing == "lockstep" else DEFAULT_PLANT_RATE_HZ
     if not (math.isfinite(plant_rate_hz) and plant_rate_hz > 0):
         raise UserInputError(f"--plant-rate-hz must be a finite rate > 0 in Hz, got {plant_rate_hz:g}")
     if scenario_name is None:
