@@ -111,6 +111,9 @@ class HardwareConfig(StrictModel):
     #: torque ON and refuses goals until re-armed (MX 2.0 firmware, e-manual Bus Watchdog(98)); the adapter
     #: then sees Bus Watchdog = -1 and stops the run.
     bus_watchdog_ms: int = Field(100, ge=0, le=2540, multiple_of=20)
+    #: Overrun policy (D-202): a late tick is skipped, never caught up; this many overruns in a row end the
+    #: run with a safe stop (0 = never).
+    overrun_stop_after: int = Field(0, ge=0, le=100000)
 
     @field_validator("legs")
     @classmethod

@@ -54,7 +54,7 @@ from weaver_sandbox.hardware.safety import (
     ticks_within,
 )
 from weaver_sandbox.hardware.shutdown import TorqueOffReport, rearm_watchdog, torque_off
-from weaver_sandbox.hardware.timing import TickClock, TickStats
+from weaver_sandbox.hardware.timing import OverrunStop, TickClock, TickStats
 
 log = logging.getLogger(__name__)
 
@@ -84,7 +84,7 @@ class DynamixelRobot:
         self.bus: Bus | None = None
         self._reader = None
         self._comm = CommWatch(config.comm_failure_window_s)
-        self._tick = TickClock(self.dt_s, clock, sleep)
+        self._tick = TickClock(self.dt_s, clock, sleep, stop_after=config.overrun_stop_after)
         self._tick_wait = tick_wait
         self._failed_attempts = 0
         self._t0 = 0.0
@@ -235,9 +235,14 @@ class DynamixelRobot:
 
     def step(self) -> None:
         """Wait for the next tick at ``control_rate_hz``; a late tick resets the schedule (no catch-up burst).
-        With ``tick_wait``: wait for the plant's step instead (no schedule, no overruns)."""
+        ``overrun_stop_after`` overruns in a row: a safe stop. With ``tick_wait``: wait for the plant's step
+        instead (no schedule, no overruns)."""
         if self._tick_wait is None:
-            self._tick.step()
+            try:
+                self._tick.step()
+            except OverrunStop as exc:  # the overrun policy (D-202); a hold keeps its own checks
+                if not self.holding:
+                    self._stop(exc)
         else:
             self._tick_wait()
             self._tick.times_s.append(self._clock())

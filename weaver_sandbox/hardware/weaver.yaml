@@ -79,3 +79,5 @@ comm_failure_window_s: 0.2  # ticks without a complete read tolerated this long,
 temperature_limits_c: [65.0, 75.0]   # warn above the first, safe stop above the second
 voltage_limits_v: [12.8, 16.8]       # safe stop outside (4S LiPo: 12.8 V is empty)
 bus_watchdog_ms: 100        # no packet this long: servos stop, torque stays on, goals refused (x20 ms, 0 = off)
+overrun_stop_after: 0       # a late tick is skipped, never caught up; this many late ticks in a row: safe stop
+                            # (0 = never)

@@ -65,12 +65,14 @@ def _run_and_stop(robot, controller, duration_s: float, flag: StopSignals, recor
 
     click.echo(f"{'dry run: torque stays off' if robot.dry_run else 'torque on'}; {robot.config.control_rate_hz:g} "
                f"Hz on {robot.config.port}; Ctrl-C stops")
-    result = run_loop(robot, controller, duration_s, should_stop=flag, on_tick=tick_printer(robot, click.echo))
+    try:
+        result = run_loop(robot, controller, duration_s, should_stop=flag, on_tick=tick_printer(robot, click.echo))
+    finally:  # the loop's timing, however it ended (Ctrl-C and errors included)
+        click.echo(robot.tick_stats().summary())
     signame = None if flag.signum is None else signal.Signals(flag.signum).name
     reason = result.stop_reason or (f"{signame} received" if signame else "finished")
     if robot.stop_reason is None:  # SIGTERM / SIGHUP: the process is going away, no hold
         robot.safe_stop(reason, allow_hold=flag.signum in (None, signal.SIGINT))
-    click.echo(robot.tick_stats().summary())
     if record is not None:
         write_npz(record, **result.arrays())
         click.echo(f"wrote {record}")
