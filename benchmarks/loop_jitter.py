@@ -10,6 +10,7 @@ period's p50 / p99 / max, the overruns (and most in a row) and the failed reads.
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import platform
 import subprocess
@@ -33,6 +34,7 @@ def measure(seconds: float):
         port = proc.stdout.readline().split(" on ")[-1].strip()
         cfg = load_hardware_config(port=port)
         with DynamixelRobot(cfg) as robot:
+            gc.freeze()  # as `weaver hardware run` does before its loop (D-203)
             result = run_loop(robot, StanceRamp(robot.read().q_rad, 1.0), duration_s=seconds)
             t = np.asarray(result.t_s)
             if len(t) > 1:

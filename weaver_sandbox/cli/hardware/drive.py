@@ -4,6 +4,7 @@ and the exit status that says how the run ended (see :mod:`weaver_sandbox.cli.ha
 
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import sys
@@ -65,6 +66,7 @@ def _run_and_stop(robot, controller, duration_s: float, flag: StopSignals, recor
 
     click.echo(f"{'dry run: torque stays off' if robot.dry_run else 'torque on'}; {robot.config.control_rate_hz:g} "
                f"Hz on {robot.config.port}; Ctrl-C stops")
+    gc.freeze()  # start-up's objects stay out of the collections made during the loop (D-203)
     try:
         result = run_loop(robot, controller, duration_s, should_stop=flag, on_tick=tick_printer(robot, click.echo))
     finally:  # the loop's timing, however it ended (Ctrl-C and errors included)

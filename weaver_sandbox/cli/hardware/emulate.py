@@ -3,6 +3,7 @@ PyBullet simulation of a scenario (``--physics``), with injected faults, until C
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import signal
@@ -85,6 +86,7 @@ def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: st
     else:
         q0 = np.random.default_rng(seed).uniform(-0.05, 0.05, (6, 5))  # near zero: a start-up jump would show
         emu = ServoBusEmulator.from_config(cfg, initial_q_rad=q0, seed=seed)
+    gc.freeze()  # what start-up built stays out of every collection: a full one no longer stalls the bus (D-203)
     with emu:
         for f in parsed:
             emu.inject(f)

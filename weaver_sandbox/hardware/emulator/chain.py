@@ -14,7 +14,7 @@ import numpy as np
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware.emulator.faults import Fault, FaultKind
 from weaver_sandbox.hardware.emulator.plant import FirstOrderPlant, Plant
-from weaver_sandbox.hardware.emulator.servo import EmulatedServo, GoalWrite
+from weaver_sandbox.hardware.emulator.servo import EmulatedServo
 from weaver_sandbox.hardware.protocol import Addr, Instruction, StatusError
 
 
@@ -38,7 +38,7 @@ class ServoBus:
     rng: np.random.Generator
     plant: Plant = field(default_factory=FirstOrderPlant)
     faults: list[_ActiveFault] = field(default_factory=list)
-    goals: list[GoalWrite] = field(default_factory=list)
+    goals: list[tuple] = field(default_factory=list)  #: GoalWrite fields as plain tuples (servo.write)
 
     def active(self, servo_id: int, t_s: float) -> dict[FaultKind, float]:
         """The faults acting on ``servo_id`` at time ``t_s``, kind -> amount (hw_error bits OR-ed)."""

@@ -187,7 +187,7 @@ class ServoBusEmulator:
     def goal_log(self) -> list[GoalWrite]:
         """Every Goal Position write received so far, accepted or refused, in arrival order."""
         with self._lock:
-            return list(self._bus.goals)
+            return [GoalWrite(*g) for g in self._bus.goals]
 
     def snapshot(self) -> dict[int, ServoSnapshot]:
         """The present state of every servo (including ones injected as missing), by ID."""

@@ -163,8 +163,11 @@ class EmulatedServo:
             return not self.torque_on
         return phys in (64, 65, 68) or 76 <= phys < Addr.MOVING
 
-    def write(self, addr: int, data: bytes, t_s: float, log: list[GoalWrite]) -> int:
-        """WRITE: apply ``data`` at ``addr`` if every byte is writable; returns the status error number."""
+    def write(self, addr: int, data: bytes, t_s: float, log: list[tuple]) -> int:
+        """WRITE: apply ``data`` at ``addr`` if every byte is writable; returns the status error number.
+        A Goal Position value is logged as a plain ``(t_s, id, ticks, accepted)`` tuple (the fields of
+        :class:`GoalWrite`): tuples of numbers leave the garbage collector's lists, so the long log of a
+        long run does not make the emulator's full collections stall it (60 ms at 13 s, D-203)."""
         phys = [self._physical(a) for a in range(addr, addr + len(data))]
         if not data or any(not 0 <= p < TABLE_SIZE or not self._writable(p) for p in phys):
             return StatusError.ACCESS
@@ -174,7 +177,7 @@ class EmulatedServo:
             # write is answered with a Range Error; Min/Max Position Limit(48/52): a goal outside is refused
             watchdog = self.watchdog_error
             accepted = not watchdog and self._goal_allowed(goal)
-            log.append(GoalWrite(t_s, self.dxl_id, goal, accepted))
+            log.append((t_s, self.dxl_id, goal, accepted))
             if not accepted:
                 return StatusError.DATA_RANGE if watchdog else StatusError.DATA_LIMIT
         if Addr.BUS_WATCHDOG in phys and self.watchdog_error and data[phys.index(Addr.BUS_WATCHDOG)] != 0:
