@@ -9,6 +9,7 @@ pacings keep a smoke test.
 
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -196,23 +197,29 @@ def test_asynchronous_pacings_walk_at_rate_and_end_with_torque_off(pacing):
 
 
 @pytest.mark.sim
-def test_cli_run_drives_the_physics_bus(tmp_path):
-    """`weaver hardware run --controller impedance --inclination --port PTY` on `emulate --physics`."""
+@pytest.mark.parametrize("pacing", ["wall", "lockstep"])
+def test_cli_run_drives_the_physics_bus(tmp_path, pacing):
+    """`weaver hardware run --controller impedance --inclination --port PTY` on `emulate --physics` (on the
+    link's simulated time; in lockstep that clock advances one tick per cycle)."""
     link = tmp_path / "link.bin"
     cmd = [sys.executable, "-m", "weaver_sandbox", "hardware", "emulate", "--physics", "flat", "--link", str(link),
-           "--duration", "120"]
+           "--duration", "120", "--pacing", pacing]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
     try:
         port = proc.stdout.readline().split(" on ")[-1].strip()
         config = tmp_path / "cfg.yaml"
         plugin = "weaver_sandbox.hardware.emulator.link:LinkImu"
         config.write_text(f'imu: {{plugin: "{plugin}", options: {{path: {link}}}}}\n', encoding="utf-8")
+        wall0 = time.monotonic()
         res = CliRunner().invoke(main, ["hardware", "run", "--controller", "impedance", "--inclination", "--port", port,
                                         "--config", str(config), "--ramp-s", "1", "--duration", "2",
                                         "--forward-mps", "0.05", "--sim-clock", str(link)])
+        wall_s = time.monotonic() - wall0
     finally:
         proc.terminate()
         out, _ = proc.communicate(timeout=60)
     assert res.exit_code == 0, res.output
     assert "torque off confirmed by all 30 servos" in res.output and "0 failed reads" in res.output
     assert "real-time factor" in out
+    if pacing == "lockstep":  # one step per cycle, none waited out (a stalled sleep costs 1 s a tick)
+        assert "114 ticks at 38.0 Hz" in res.output and wall_s < 60.0, res.output

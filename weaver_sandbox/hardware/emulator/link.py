@@ -20,6 +20,8 @@ from weaver_sandbox.hardware.imu import ImuReading
 
 SIM_T, WALL_T, ROLL, PITCH, RATE_X, RATE_Y, RATE_Z, RTF = range(8)
 N_FIELDS = 8
+#: Simulated times this close (s) count as reached (float sums of the tick period).
+TIME_TOLERANCE_S = 1e-9
 
 
 class LinkWriter:
@@ -79,7 +81,9 @@ class LinkClock:
         return self._reader.sim_time_s()
 
     def sleep(self, duration_s: float) -> None:
-        target = self() + duration_s
+        """Wait until simulated time reached now + ``duration_s`` (within 1 ns: a tick schedule summed in
+        floats meets a lockstep plant's ``steps * dt`` exactly, not an ulp short)."""
+        target = self() + duration_s - TIME_TOLERANCE_S
         last, last_wall = self(), time.monotonic()
         while (now := self()) < target:
             if now != last:
