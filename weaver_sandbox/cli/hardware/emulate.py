@@ -3,6 +3,7 @@ PyBullet simulation of a scenario (``--physics``), with injected faults, until C
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import signal
@@ -19,6 +20,9 @@ from weaver_sandbox.cli.hardware.connection import CONFIG_OPTION, load_config
 from weaver_sandbox.cli.hardware.files import npz_path, output_file, overwrite_option, write_npz
 from weaver_sandbox.cli.options import check_seconds
 
+#: Simulation steps per second of the clocked pacings (three per tick of the 38 Hz adapter).
+DEFAULT_PLANT_RATE_HZ = 114.0
+
 
 @click.command("emulate")
 @CONFIG_OPTION
@@ -29,14 +33,16 @@ from weaver_sandbox.cli.options import check_seconds
               help="Serve the 30 servos of a PyBullet simulation of this scenario (gravity, contacts, servo "
                    "model), paced to real time, instead of unloaded servos.")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Scenario override (with --physics).")
-@click.option("--plant-rate-hz", type=float, default=114.0, show_default=True,
-              help="With --physics: simulation steps per second between which goals and present values change.")
+@click.option("--plant-rate-hz", type=float, default=None,
+              help="With --physics: simulation steps per second between which goals and present values change "
+                   "[default: 114; lockstep: the hardware config's control_rate_hz, one step = one adapter cycle].")
 @click.option("--link", "link_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="With --physics: publish simulated time and IMU to this file (IMU plug-in "
                    "weaver_sandbox.hardware.emulator.link:LinkImu; a new file unless --overwrite).")
-@click.option("--pacing", type=click.Choice(["wall", "bus"]), default="wall", show_default=True,
+@click.option("--pacing", type=click.Choice(["wall", "bus", "lockstep"]), default="wall", show_default=True,
               help="With --physics: the simulation follows the wall clock (wall), or also waits for a client "
-                   "that went quiet for 50 ms (bus: only the bus timing differs from a direct simulation).")
+                   "that went quiet for 50 ms (bus: only the bus timing differs from a direct simulation), or "
+                   "steps once per sync write of goals, no clock at all (lockstep: deterministic, a HIL rig).")
 @click.option("--record", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="With --physics: write the simulation's ground truth per step to this .npz at the end "
                    "(a new file in an existing folder, unless --overwrite).")
@@ -45,7 +51,7 @@ from weaver_sandbox.cli.options import check_seconds
               help="Stop after this many seconds (default: until Ctrl-C / SIGTERM).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the start pose and faults.")
 def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: str | None, overrides: tuple[str, ...],
-            plant_rate_hz: float, pacing: str, link_path: Path | None, record: Path | None, overwrite: bool,
+            plant_rate_hz: float | None, pacing: str, link_path: Path | None, record: Path | None, overwrite: bool,
             duration_s: float | None, seed: int) -> None:
     """Emulate the configured 30 servos on a pseudo-terminal until Ctrl-C / SIGTERM; prints the port to use."""
     from weaver_sandbox.hardware.emulator.faults import parse_fault
@@ -61,6 +67,8 @@ def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: st
     check_seconds("--duration", duration_s)
     if seed < 0:
         raise UserInputError(f"--seed must be >= 0, got {seed}")
+    if plant_rate_hz is None:
+        plant_rate_hz = cfg.control_rate_hz if pacing == "lockstep" else DEFAULT_PLANT_RATE_HZ
     if not (math.isfinite(plant_rate_hz) and plant_rate_hz > 0):
         raise UserInputError(f"--plant-rate-hz must be a finite rate > 0 in Hz, got {plant_rate_hz:g}")
     if scenario_name is None:
@@ -78,6 +86,7 @@ def emulate(config_path: Path | None, faults: tuple[str, ...], scenario_name: st
     else:
         q0 = np.random.default_rng(seed).uniform(-0.05, 0.05, (6, 5))  # near zero: a start-up jump would show
         emu = ServoBusEmulator.from_config(cfg, initial_q_rad=q0, seed=seed)
+    gc.freeze()  # what start-up built stays out of every collection: a full one no longer stalls the bus (D-203)
     with emu:
         for f in parsed:
             emu.inject(f)
@@ -118,7 +127,15 @@ def _physics_bus(cfg, scenario_name: str, overrides, plant, link_path, duration_
     from weaver_sandbox.studies.runner import SeriesRecorder, build_simulation, random_streams
 
     scenario = load_scenario_or_exit(scenario_name, [*overrides, f"sim.control_rate_hz={plant_rate_hz}"])
-    sim = build_simulation(scenario, random_streams(scenario.seed))
+    if pacing == "lockstep":  # the steppable session: its termination monitor and recorder run as in `weaver run`
+        from weaver_sandbox.studies.lockstep import SessionStepper
+        from weaver_sandbox.studies.session import Simulation
+
+        session = Simulation(scenario.model_copy(update={"duration_s": min(duration_s or 300.0, 300.0)}))
+        session.reset()
+        sim = SessionStepper(session)
+    else:
+        sim = build_simulation(scenario, random_streams(scenario.seed))
     capacity = int(np.ceil(min(duration_s or 300.0, 300.0) * plant_rate_hz)) + 1
     rec = SeriesRecorder(capacity)
 
