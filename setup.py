@@ -37,7 +37,9 @@ setup(
     ],
     extras_require={
         "test": ["pytest>=8", "pytest-xdist>=3.5", "hypothesis>=6.100", "ruff>=0.5", "import-linter>=2.1",
-                 "mypy>=1.10"],
+                 "mypy>=1.10", "gymnasium>=1.0", "cma>=3.3"],
+        # weaver_sandbox.envs: the Gymnasium environment; cma: tutorial 11's CMA-ES impedance search
+        "gym": ["gymnasium>=1.0", "cma>=3.3"],
         "dask": ["dask[distributed]>=2024.1"],
         "video": ["imageio>=2.30", "imageio-ffmpeg>=0.4"],  # MP4 output of weaver run --video (GIF needs none)
         # weaver view: meshcat's bundled three.js viewer inlined into the page; playwright drives the system
@@ -46,5 +48,7 @@ setup(
     },
     entry_points={
         "console_scripts": ["weaver = weaver_sandbox.entry:main"],
+        # gymnasium registers weaver/Hexapod-v0 and its variants on its own import (weaver_sandbox.envs)
+        "gymnasium.envs": ["weaver = weaver_sandbox.envs:register_envs"],
     },
 )
