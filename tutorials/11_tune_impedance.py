@@ -89,7 +89,8 @@ def episode_cot(env: WeaverEnv, action: np.ndarray, seed: int) -> float:
 
 def search(scope: Scope) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
     """2. CMA-ES (random search without ``cma``) over the 2-D impedance action, started at the paper's."""
-    env = WeaverEnv("flat", action="impedance", max_episode_s=scope.episode_s, overrides=["controller.inclination=true"])
+    env = WeaverEnv("flat", action="impedance", max_episode_s=scope.episode_s,
+                    overrides=["controller.inclination=true"])
     print(f"observation {env.observation_space.shape}, action {env.action_space.shape} in [-1, 1] -> "
           f"omega0, D; paper's setting as an action: {np.round(impedance_action(), 3)}")
     history: list[tuple[np.ndarray, float]] = []
@@ -125,7 +126,7 @@ def search(scope: Scope) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
 def write_plugin(out: Path, setting: dict[str, float]) -> Path:
     """3. The found setting as a leg plug-in file: the impedance plug-in with other defaults."""
     path = out / "tuned_impedance.py"
-    path.write_text(f'''"""Tutorial 11's impedance, found by a black-box search on flat ground (weaver/HexapodFlat-v0)."""
+    path.write_text(f'''"""Tutorial 11's impedance, searched on flat ground (weaver/HexapodFlat-v0)."""
 
 from dataclasses import dataclass
 from typing import Annotated
