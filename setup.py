@@ -48,7 +48,5 @@ setup(
     },
     entry_points={
         "console_scripts": ["weaver = weaver_sandbox.entry:main"],
-        # gymnasium registers weaver/Hexapod-v0 and its variants on its own import (weaver_sandbox.envs)
-        "gymnasium.envs": ["weaver = weaver_sandbox.envs:register_envs"],
     },
 )

@@ -12,6 +12,10 @@ Quick start (headless PyBullet; ``result.series`` is a dict of numpy arrays, one
     print(result.status, result.metrics["distance_m"], result.series["body_pos_m"][-1])
     columns = result.columns()                  # 1-D columns as in series.csv (pandas.DataFrame(columns))
 
+A Gymnasium environment (the ``gym`` extra): ``import gymnasium as gym; import weaver_sandbox;
+env = gym.make("weaver/HexapodFlat-v0")`` (or ``gym.make("weaver_sandbox.envs:weaver/Hexapod-v0",
+scenario="rubble")`` in any order), see :mod:`weaver_sandbox.envs`.
+
 The public names (imported on first use, so ``import weaver_sandbox`` stays cheap): ``Simulation``,
 ``Step``, ``load_scenario``, ``run_scenario``, ``RunResult``. The tree is the three layers:
 
@@ -26,6 +30,7 @@ The public names (imported on first use, so ``import weaver_sandbox`` stays chea
 from __future__ import annotations
 
 import importlib
+import sys
 
 __version__ = "0.1.0"
 
@@ -39,6 +44,11 @@ _EXPORTS = {
 }
 
 __all__ = ["__version__", *_EXPORTS]
+
+if "gymnasium" in sys.modules:  # gym.make("weaver/Hexapod-v0") after `import weaver_sandbox` (D-210)
+    from weaver_sandbox.envs.registration import register_envs
+
+    register_envs()
 
 
 def __getattr__(name: str):

@@ -26,8 +26,8 @@ def test_check_env_passes_in_every_action_mode(mode):
         env.close()
 
 
-def test_gym_make_through_the_registry_and_the_entry_point():
-    register_envs()  # idempotent; an installed package also registers through its entry point
+def test_gym_make_through_the_registry():
+    register_envs()  # idempotent
     assert set(ENV_IDS) <= set(gym.registry)
     env = gym.make("weaver/Hexapod-v0", max_episode_s=0.5)
     obs, info = env.reset(seed=0)
@@ -37,10 +37,30 @@ def test_gym_make_through_the_registry_and_the_entry_point():
     assert gym.make("weaver/HexapodSlope-v0", max_episode_s=0.5).unwrapped.scenario.name == "slope_20"
 
 
-def test_setup_declares_the_gymnasium_entry_point():
+@pytest.mark.parametrize("code", [
+    "import gymnasium as gym; import weaver_sandbox; e = gym.make('weaver/HexapodFlat-v0', max_episode_s=0.2)",
+    "import gymnasium as gym; e = gym.make('weaver_sandbox.envs:weaver/Hexapod-v0', max_episode_s=0.2)",
+])
+def test_gym_make_in_a_fresh_interpreter(code):
+    """After `import weaver_sandbox` (gymnasium imported first), or by the module-qualified id alone."""
+    import subprocess
+    import sys
+
     from support.paths import REPO_ROOT
 
-    assert '"gymnasium.envs": ["weaver = weaver_sandbox.envs:register_envs"]' in (REPO_ROOT / "setup.py").read_text()
+    run = subprocess.run([sys.executable, "-c", code + "; print(e.reset(seed=0)[0].shape)"], cwd=REPO_ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0 and run.stdout.strip() == f"({OBS_SIZE},)", run.stderr[-2000:]
+
+
+def test_import_weaver_sandbox_stays_cheap_with_gymnasium_loaded():
+    import subprocess
+    import sys
+
+    code = ("import sys, gymnasium, weaver_sandbox; "
+            "print('weaver_sandbox.envs.hexapod' in sys.modules, 'pybullet' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120).stdout
+    assert out.strip() == "False False"
 
 
 def _rollout(env, seed, actions):

@@ -5,6 +5,7 @@ checkout) and installed without dependencies into a venv that sees this interpre
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -67,3 +68,9 @@ def test_weaver_run_flat_from_another_folder_after_a_wheel_install(wheel, tmp_pa
                          cwd=elsewhere, env=clean, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout[-1000:] + run.stderr[-1000:]
     assert (elsewhere / "r" / "metrics.json").is_file() and "flat [completed]" in run.stdout
+    if importlib.util.find_spec("gymnasium") is not None:  # the gym extra: gym.make imports the installed env
+        make = ("import gymnasium as gym; e = gym.make('weaver_sandbox.envs:weaver/Hexapod-v0', max_episode_s=0.2); "
+                "o, _ = e.reset(seed=0); e.step(e.action_space.sample()); print(o.shape)")
+        out = subprocess.run([str(python), "-c", make], cwd=elsewhere, env=clean, capture_output=True, text=True,
+                             timeout=300)
+        assert out.returncode == 0 and out.stdout.strip() == "(98,)", out.stderr[-2000:]
