@@ -17,6 +17,7 @@ from weaver_sandbox.envs import ENV_IDS, WeaverEnv, register_envs  # noqa: E402
 pytestmark = pytest.mark.sim
 
 
+@pytest.mark.filterwarnings("ignore:.*infinity:UserWarning")  # velocities and currents are unbounded
 @pytest.mark.parametrize("mode", ACTION_MODES)
 def test_check_env_passes_in_every_action_mode(mode):
     env = WeaverEnv("flat", action=mode, max_episode_s=1.0)
