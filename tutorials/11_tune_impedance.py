@@ -15,7 +15,7 @@ What you learn:
      and `weaver hardware run` under the adapter's same joint, velocity and torque-off limits;
   4. whether tuning on flat ground carries over to a slope: CoT of both settings on flat and slope_20.
 
-Run:  python tutorials/11_tune_impedance.py --out results/tutorial_11          (reduced scope, a few minutes)
+Run:  python tutorials/11_tune_impedance.py --out results/tutorial_11          (reduced scope, ~2.5 min)
       python tutorials/11_tune_impedance.py --out results/tutorial_11 --quick  (shorter still: what the tests run)
       python tutorials/11_tune_impedance.py --out results/tutorial_11 --full   (larger search, 3 runs, + rubble)
 The comparison from a shell, in the repository root (after a run wrote the plug-in file):
@@ -241,3 +241,12 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+# EXERCISE
+# (a) On flat ground the search runs to the lowest omega0 of the action's box (0.3 rad/s): widen
+#     IMPEDANCE_BOUNDS in weaver_sandbox/core/controllers/policy.py (or pass a position-control baseline to
+#     compare: --controllers position+inclination,...). Does the CoT keep falling toward position control?
+# (b) Tune on slope_20 instead (WeaverEnv("slope_20", ...), episodes long enough to reach the incline) and
+#     compare again on flat: does a setting tuned on one terrain ever win on the other?
+# (c) Let the setting change per tick: a policy of the observation (e.g. a linear map of IMU pitch to the
+#     action) in PolicyController(policy, "impedance", stack); search its two or three weights instead.
