@@ -127,7 +127,7 @@ class WeaverEnv(gym.Env):
         """Start an episode: the run of the scenario with ``seed`` (None: one drawn from the env's generator)."""
         super().reset(seed=seed)
         run_seed = int(seed) if seed is not None else int(self.np_random.integers(MAX_SEED))
-        self._held.action = np.zeros(self.action_space.shape)
+        self._held.action = np.zeros(self.action_space.shape or ())
         obs = self.sim.reset(seed=run_seed)
         self._encoder.reset()
         self._xy = np.asarray(self.sim.truth.body_pos_m[:2], dtype=float).copy()

@@ -148,8 +148,9 @@ class PolicyController:
         self.last_command = np.zeros(3)
         if self.inner is not None:
             self.inner.reset(obs)
-        if callable(getattr(self.policy, "reset", None)):
-            self.policy.reset()
+        policy_reset = getattr(self.policy, "reset", None)  # a stateful policy may restart with the run
+        if callable(policy_reset):
+            policy_reset()
 
     def step(self, obs: Observation) -> np.ndarray:
         """One tick: the policy's action on the encoded observation, turned into (6, 5) joint goals (rad)."""
