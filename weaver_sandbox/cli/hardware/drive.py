@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import signal
 import sys
 from collections.abc import Callable
@@ -29,6 +30,31 @@ HOLD_OPTION = click.option("--hold-s", type=float, default=None,
                                 "(default: until Ctrl-C on a terminal, else 0).")
 
 
+
+def realtime_options(command):
+    """``--rt-priority``, ``--cpus``, ``--lock-memory``: OS settings asked for before the loop
+    (:mod:`weaver_sandbox.hardware.realtime`); each says whether the OS granted it."""
+    command = click.option("--lock-memory", is_flag=True,
+                           help="Lock the process's memory into RAM (mlockall) before the loop.")(command)
+    command = click.option("--cpus", "cpus_text", default=None, metavar="LIST",
+                           help="Run on these CPUs only, e.g. 1 or 0,2-3 (sched_setaffinity).")(command)
+    return click.option("--rt-priority", type=click.IntRange(1, 99), default=None,
+                        help="Run the loop under SCHED_FIFO with this priority (1-99); needs CAP_SYS_NICE "
+                             "or an rtprio limit, else the run goes on at normal priority and says so.")(command)
+
+
+def realtime_request(rt_priority: int | None, cpus_text: str | None, lock_memory: bool):
+    """The :class:`~weaver_sandbox.hardware.realtime.RealtimeRequest` of the options (bad --cpus: exit 2)."""
+    from weaver_sandbox.hardware.realtime import RealtimeRequest, parse_cpus
+
+    cpus = None
+    if cpus_text is not None:
+        has_affinity = hasattr(os, "sched_getaffinity")
+        available = sorted(os.sched_getaffinity(0)) if has_affinity else list(range(os.cpu_count() or 1))
+        cpus = parse_cpus(cpus_text, available)
+    return RealtimeRequest(rt_priority, cpus, lock_memory)
+
+
 class _Timing(TypedDict, total=False):
     """The time base a :class:`~weaver_sandbox.hardware.robot.DynamixelRobot` runs on, if not the wall clock."""
 
@@ -37,7 +63,7 @@ class _Timing(TypedDict, total=False):
 
 
 def drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | None, record: Path | None,
-          sim_clock: Path | None = None, imu=None) -> None:
+          sim_clock: Path | None = None, imu=None, realtime=None) -> None:
     """Open, run the loop, stop into the safe state, hold if asked, torque off; report what the servos
     confirmed. Exit 0 finished, 1 on a stop or error, 128 + signum after a signal (130: Ctrl-C)."""
     from weaver_sandbox.hardware.robot import DynamixelRobot
@@ -59,7 +85,7 @@ def drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | Non
         aborted, error = False, None
         try:
             with robot:
-                result = _run_and_stop(robot, controller, duration_s, flag, record)
+                result = _run_and_stop(robot, controller, duration_s, flag, record, realtime)
                 _maybe_hold(robot, flag, hold_s)
         except KeyboardInterrupt:
             aborted = True
@@ -68,10 +94,13 @@ def drive(cfg, controller, duration_s: float, dry_run: bool, hold_s: float | Non
     _exit_report(robot, flag, dry_run, aborted, error, None if aborted or error else result.stop_reason)
 
 
-def _run_and_stop(robot, controller, duration_s: float, flag: StopSignals, record: Path | None):
+def _run_and_stop(robot, controller, duration_s: float, flag: StopSignals, record: Path | None, realtime=None):
     from weaver_sandbox.hardware.loop import run_loop
+    from weaver_sandbox.hardware.realtime import apply_realtime
     from weaver_sandbox.hardware.report import tick_printer
 
+    for line in apply_realtime(realtime) if realtime is not None else ():  # granted or refused, said either way
+        click.echo(line)
     click.echo(f"{'dry run: torque stays off' if robot.dry_run else 'torque on'}; {robot.config.control_rate_hz:g} "
                f"Hz on {robot.config.port}; Ctrl-C stops")
     gc.freeze()  # start-up's objects stay out of the collections made during the loop (D-203)
@@ -125,8 +154,9 @@ def _exit_report(robot, flag: StopSignals, dry_run: bool, aborted: bool, error: 
               help="Stop after this many seconds (default: hold until Ctrl-C).")
 @DRY_RUN_OPTION
 @HOLD_OPTION
+@realtime_options
 def stand(port, baud, config_path, ramp_s: float, duration_s: float | None, dry_run: bool,
-          hold_s: float | None) -> None:
+          hold_s: float | None, rt_priority: int | None, cpus_text: str | None, lock_memory: bool) -> None:
     """Move slowly from the present pose to the nominal stance and hold it."""
     from weaver_sandbox.core.kinematics import nominal_stance_q
     from weaver_sandbox.hardware.loop import StanceRamp
@@ -135,9 +165,10 @@ def stand(port, baud, config_path, ramp_s: float, duration_s: float | None, dry_
     check_seconds("--ramp-s", ramp_s)
     check_seconds("--duration", duration_s)
     check_seconds("--hold-s", hold_s, zero_ok=True)
+    realtime = realtime_request(rt_priority, cpus_text, lock_memory)
     imu = load_imu(cfg, config_path)
     drive(cfg, StanceRamp(nominal_stance_q(), ramp_s), float("inf") if duration_s is None else duration_s,
-           dry_run, hold_s, None, imu=imu)
+           dry_run, hold_s, None, imu=imu, realtime=realtime)
 
 
 @click.command("run")
@@ -162,9 +193,10 @@ def stand(port, baud, config_path, ramp_s: float, duration_s: float | None, dry_
 @click.option("--sim-clock", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
               help="Run on the simulated time of a physics-backed bus (its --link file): slow motion if the "
                    "simulation is slower than real time.")
+@realtime_options
 def run(controller_name: str, inclination: bool, port, baud, config_path, duration_s: float, forward_mps: float,
         ramp_s: float, record: Path | None, overwrite: bool, dry_run: bool, hold_s: float | None,
-        sim_clock: Path | None) -> None:
+        sim_clock: Path | None, rt_priority: int | None, cpus_text: str | None, lock_memory: bool) -> None:
     """Stand up, then walk with a controller stack (or show what it would send with --dry-run)."""
     from weaver_sandbox.core.kinematics import nominal_stance_q
     from weaver_sandbox.hardware.loop import StanceRamp, StanceThen
@@ -176,10 +208,11 @@ def run(controller_name: str, inclination: bool, port, baud, config_path, durati
     if not math.isfinite(forward_mps):
         raise UserInputError(f"--forward-mps must be a finite speed in m/s, got {forward_mps:g}")
     record = output_file("--record", None if record is None else npz_path(record), overwrite)
+    realtime = realtime_request(rt_priority, cpus_text, lock_memory)
     stack, start_walking = _build_controller(controller_name, inclination, cfg.dt_s, forward_mps, duration_s)
     controller = StanceThen(StanceRamp(nominal_stance_q(), ramp_s), stack, on_handover=start_walking)
     imu = load_imu(cfg, config_path)
-    drive(cfg, controller, ramp_s + duration_s, dry_run, hold_s, record, sim_clock, imu=imu)
+    drive(cfg, controller, ramp_s + duration_s, dry_run, hold_s, record, sim_clock, imu=imu, realtime=realtime)
 
 
 def _build_controller(name: str, inclination: bool, dt_s: float, forward_mps: float, walk_s: float):
