@@ -15,6 +15,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -101,6 +102,8 @@ def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float,
         try:
             assert proc.stdout is not None  # stdout=PIPE
             port = proc.stdout.readline().split(" on ")[-1].strip()
+            # keep draining what the emulator prints: a full pipe would block it mid-run
+            threading.Thread(target=proc.stdout.read, daemon=True).start()
             imu = {"plugin": "weaver_sandbox.hardware.emulator.link:LinkImu", "options": {"path": str(link)}}
             cfg = load_hardware_config(port=port, imu=imu)
             clock = LinkClock(link)
@@ -114,7 +117,7 @@ def run_through_bus(scenario_name: str, overrides: list[str], duration_s: float,
             summary = f"{stats.summary()}; {off}; stop: {result.stop_reason or 'none'}"
         finally:
             proc.terminate()
-            proc.communicate(timeout=60)
+            proc.wait(timeout=60)
         data = dict(np.load(record))
     rtf = float(data.pop("real_time_factor"))
     data.pop("plant_dt_s")

@@ -63,8 +63,11 @@ def bode_figure(imp, report: dict):
     ax_p.set_ylabel("phase of dz / (-F_z) (deg)")
     ax_p.set_xlabel("frequency (Hz)")
     ax_m.legend(fontsize=8, loc="lower left")
-    ax_m.set_title(f"Virtual impedance: c = {c:g} N/m, omega0 = {imp.omega0_effective_rad_s:.3g} rad/s (real time), "
-                   f"D = {imp.damping_ratio:.3g}", fontsize=10)
+    f0_hz = imp.omega0_effective_rad_s / (2.0 * np.pi)  # the axis is in Hz: give the corner there too
+    ax_m.set_title(f"Virtual impedance: c = {c:g} N/m, f0 = {f0_hz:.3g} Hz (omega0 = "
+                   f"{imp.omega0_effective_rad_s:.3g} rad/s, real time), D = {imp.damping_ratio:.3g}", fontsize=9)
+    ax_m.axvline(f0_hz, color="0.5", ls="--", lw=0.8)
+    ax_p.axvline(f0_hz, color="0.5", ls="--", lw=0.8)
     return fig
 
 
