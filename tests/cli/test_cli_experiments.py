@@ -155,6 +155,7 @@ def test_reproduce_end_to_end_with_capped_runs(tmp_path):
     out = tmp_path / "rep"
     res = _invoke(["reproduce", "--max-duration", "3", "--workers", "2", "--no-run-plots", "--out", str(out)])
     assert res.exit_code == 0, res.output
+    assert "smoke test: every run capped at 3 s of simulated time" in res.stderr  # before the verdicts
     md = (out / "report.md").read_text()
     for text in ("Table IV", "Table V", "Incline limits", "Multi-terrain testbed", "capped at 3 s", "124.2 +- 8.5",
                  "58.51", "fig12_testbed_cot.png"):

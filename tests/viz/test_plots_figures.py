@@ -88,3 +88,13 @@ def test_a_returned_figure_shows_as_an_image_in_a_jupyter_kernel():
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(code)])
     NotebookClient(nb, kernel_name="python3", timeout=120).execute()
     assert "image/png" in nb.cells[0].outputs[0]["data"]
+
+
+def test_metric_comparison_axes_start_at_zero_for_positive_metrics():
+    """Issue 28 item 7: CoT 13.4 against 13.7 must not look like a factor of two."""
+    from weaver_sandbox.viz.plots import plot_metric_comparison
+
+    runs = {"a": [{"cot": 13.4, "mean_power_w": 85.0, "mean_velocity_mps": 0.09}],
+            "b": [{"cot": 13.7, "mean_power_w": 86.0, "mean_velocity_mps": 0.088}]}
+    fig = plot_metric_comparison(runs)
+    assert [ax.get_ylim()[0] for ax in fig.axes] == [0.0, 0.0, 0.0]

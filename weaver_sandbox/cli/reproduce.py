@@ -72,6 +72,9 @@ def reproduce(full, runs, root_seed, workers, scheduler, out_dir, max_duration_s
     with staged_directory(out_dir) as stage:
         records = run_with_progress(batch.place_specs(specs, stage), workers, "reproduce", scheduler)
         a = report.write_report(records, cfg, stage, wall_time_s=time.perf_counter() - t0, commit=commit)
+    if max_duration_s is not None:  # the same warning report.md opens with
+        click.echo(f"smoke test: every run capped at {max_duration_s:g} s of simulated time; these verdicts are "
+                   "not the paper's experiments", err=True)
     echo_claims(a["checks"])
     click.echo(f"report: {out_dir}/report.md ({a['wall_time_s']:.0f} s): every number, its tolerance and evidence")
     if record:

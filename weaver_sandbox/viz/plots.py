@@ -382,6 +382,8 @@ def plot_metric_comparison(summaries: Mapping[str, Sequence[Mapping]], path: Pat
         name = _METRIC_LABELS.get(metric, metric).split(" (")[0]
         ax.set_title(name[:1].upper() + name[1:])  # not str.capitalize(): keep "NESM", "R_a"
         ax.grid(alpha=0.3, axis="y")
+        if ax.get_ylim()[0] > 0:  # all values positive: the axis starts at zero, so sizes compare by eye
+            ax.set_ylim(bottom=0.0)
         if paper:
             ax.legend(fontsize="small")
     fig.suptitle(title or "Controller comparison" + (" -- sandbox vs paper" if paper else ""))
