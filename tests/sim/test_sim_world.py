@@ -18,12 +18,12 @@ from weaver_sandbox.core.kinematics import (
     world_from_body,
 )
 from weaver_sandbox.core.robot import WEAVER
-from weaver_sandbox.sim.engine import REFERENCE_SUBSTEPS
+from weaver_sandbox.sim.engine import REFERENCE_SUBSTEPS, substeps_for
 from weaver_sandbox.sim.flat_ground import FlatGround
 from weaver_sandbox.sim.imu_model import ImuModel
 from weaver_sandbox.sim.materials import RUBBER_ON
 from weaver_sandbox.sim.servo_model import ServoBank
-from weaver_sandbox.sim.world import SimRobot, substeps_for
+from weaver_sandbox.sim.world import SimRobot
 
 from support.fds import BANNER, captured_fds
 

@@ -135,8 +135,9 @@ class Sim(StrictModel):
     servo bus). ``solver_iterations``, ``erp``, ``contact_erp``, ``friction_erp`` and ``global_cfm`` are
     Bullet's (:class:`weaver_sandbox.sim.engine.EngineSettings`, defaults = PyBullet's own).
 
-    ``profile`` names a preset (:data:`weaver_sandbox.sim.engine.PROFILES`): ``reference`` (1140 Hz,
-    Bullet's defaults) or ``fast``. A profile sets the physics rate and the solver keys and wins over
+    ``profile`` names a preset (:data:`weaver_sandbox.sim.engine.PROFILES`): ``reference``
+    (:data:`~weaver_sandbox.sim.engine.REFERENCE_PHYSICS_RATE_HZ`, Bullet's defaults) or ``fast``. A profile
+    sets the physics rate and the solver keys and wins over
     the same keys written in the file or set by an override, so ``sim.profile=fast`` switches any
     scenario; ``null`` (default) uses the keys as written.
     """

@@ -238,3 +238,23 @@ class Bus:
             self.port.closePort()
         except _PORT_ERRORS:
             pass
+
+
+def read_tick_block(bus: Bus, reader: sdk.GroupSyncRead, ids, label: Callable[[int], str],
+                    comm_log: list[str]) -> tuple[dict[int, bytes] | None, int]:
+    """The per-tick sync read with the bus's retries: (servo id -> TICK_BLOCK_BYTES bytes, or None when
+    every attempt failed; the failed attempts). Each failure's reason and first silent servo (the SDK
+    stops at it; ``label`` names it) is appended to ``comm_log``, and the port is drained before the retry."""
+    failed = 0
+    for _ in range(1 + bus.retries):
+        result = bus.call(reader.txRxPacket)
+        if result == sdk.COMM_SUCCESS:
+            block = {i: bytes(reader.data_dict[i]) for i in ids}
+            if all(len(v) == TICK_BLOCK_BYTES for v in block.values()):
+                return block, failed
+        silent = next((label(i) for i in ids if len(reader.data_dict.get(i) or []) != TICK_BLOCK_BYTES),
+                      "unknown servo")
+        comm_log.append(f"sync read: {bus.packets.getTxRxResult(result)} at {silent}")
+        failed += 1
+        bus.drain()
+    return None, failed

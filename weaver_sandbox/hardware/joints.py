@@ -33,6 +33,11 @@ class BusStatus:
     watchdog_expired: np.ndarray
     stale: bool = False
 
+    def flat(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The five status arrays flattened in joint order (``safety.check_status``'s arguments)."""
+        return (self.hardware_error.ravel(), self.temperature_c.ravel(), self.voltage_v.ravel(),
+                self.torque_enabled.ravel(), self.watchdog_expired.ravel())
+
 
 class JointMap:
     """The servo <-> joint mapping and the limits of one config (arrays (6, 5); ``ids``/``names`` flat)."""

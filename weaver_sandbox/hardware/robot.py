@@ -37,7 +37,7 @@ import numpy as np
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.hardware import protocol as pr
 from weaver_sandbox.hardware import startup
-from weaver_sandbox.hardware.bus import TICK_BLOCK_BYTES, Bus, PortLost, open_port
+from weaver_sandbox.hardware.bus import TICK_BLOCK_BYTES, Bus, PortLost, open_port, read_tick_block
 from weaver_sandbox.hardware.config import HardwareConfig
 from weaver_sandbox.hardware.imu import ImuSource, load_imu
 from weaver_sandbox.hardware.joints import BusStatus, JointMap, decode_block
@@ -184,7 +184,7 @@ class DynamixelRobot:
         outside = self.joints.outside_limits(obs.q_rad)
         if outside:
             raise StartRefused("joints outside their limits (move them by hand, torque off): " + ", ".join(outside))
-        stops = [f.message for f in check_status(*self._status_arrays(status), self.joints.status_limits,
+        stops = [f.message for f in check_status(*status.flat(), self.joints.status_limits,
                                                  self.joints.names, expect_torque=False) if f.severity == "stop"]
         if stops:
             raise StartRefused("servo status before torque on: " + "; ".join(stops))
@@ -357,13 +357,8 @@ class DynamixelRobot:
     def _findings(self) -> list[Finding]:
         if self.status is None:  # nothing read yet
             return []
-        return check_status(*self._status_arrays(self.status), self.joints.status_limits, self.joints.names,
+        return check_status(*self.status.flat(), self.joints.status_limits, self.joints.names,
                             expect_torque=self._torque_on)
-
-    @staticmethod
-    def _status_arrays(s: BusStatus) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        return (s.hardware_error.ravel(), s.temperature_c.ravel(), s.voltage_v.ravel(), s.torque_enabled.ravel(),
-                s.watchdog_expired.ravel())
 
     def _monitor(self) -> None:
         findings = self._findings()
@@ -383,26 +378,12 @@ class DynamixelRobot:
     # -- the per-tick read -----------------------------------------------------------------------
     def _read_tick_block(self) -> dict[int, bytes] | None:
         """The per-tick sync read with retries: id -> 12 bytes, or None (reason in ``comm_log``)."""
-        ids, bus, reader = self.joints.ids, self._open_bus, self._reader
-        if reader is None:
+        if self._reader is None:
             raise SafetyStop("robot is not open")
-        for _ in range(1 + bus.retries):
-            result = bus.call(reader.txRxPacket)
-            if result == sdk.COMM_SUCCESS:
-                block = {i: bytes(reader.data_dict[i]) for i in ids}
-                if all(len(b) == TICK_BLOCK_BYTES for b in block.values()):
-                    return block
-            self.comm_log.append(f"sync read: {bus.packets.getTxRxResult(result)} at {self._first_silent(reader)}")
-            self._failed_attempts += 1
-            bus.drain()
-        return None
-
-    def _first_silent(self, reader: sdk.GroupSyncRead) -> str:
-        """The first servo without data after a failed sync read (the SDK stops at it)."""
-        for dxl_id in self.joints.ids:
-            if len(reader.data_dict.get(dxl_id) or []) != TICK_BLOCK_BYTES:
-                return self.joints.label(dxl_id)
-        return "unknown servo"
+        block, failed = read_tick_block(self._open_bus, self._reader, self.joints.ids, self.joints.label,
+                                        self.comm_log)
+        self._failed_attempts += failed
+        return block
 
     def _decode(self, block: dict[int, bytes]) -> tuple[Observation, BusStatus]:
         obs, status = decode_block(self.joints, block, self._clock() - self._t0)

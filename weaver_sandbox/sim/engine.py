@@ -15,6 +15,7 @@ import here: the client is passed in.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -42,11 +43,27 @@ class EngineSettings:
         return asdict(self)
 
 
-#: Physics steps per control tick of the reference profile, and its physics rate (30 x 38 Hz = 1140 Hz).
+#: Physics steps per control tick of the reference profile, and its physics rate (those steps at the bus rate).
 REFERENCE_SUBSTEPS = 30
 REFERENCE_PHYSICS_RATE_HZ = REFERENCE_SUBSTEPS * paper.SERVO_BUS_RATE_HZ
-#: Physics steps per control tick of the ``fast`` profile (6 x 38 Hz = 228 Hz).
+#: Physics steps per control tick of the ``fast`` profile.
 FAST_SUBSTEPS = 6
+#: A world's default control period (the servo bus's, table III) and physics step (the reference profile's).
+DEFAULT_CONTROL_DT_S = 1.0 / paper.SERVO_BUS_RATE_HZ
+DEFAULT_PHYSICS_DT_S = DEFAULT_CONTROL_DT_S / REFERENCE_SUBSTEPS
+_RATIO_RTOL = 1e-9
+
+
+def substeps_for(control_dt_s: float, physics_dt_s: float) -> int:
+    """The integer n with control_dt_s = n * physics_dt_s; ValueError if there is none."""
+    for name, value in (("control_dt_s", control_dt_s), ("physics_dt_s", physics_dt_s)):
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"{name} must be finite and > 0, got {value}")
+    n = round(control_dt_s / physics_dt_s)
+    if n < 1 or abs(n * physics_dt_s - control_dt_s) > _RATIO_RTOL * control_dt_s:
+        raise ValueError(f"control period {control_dt_s} s is not an integer multiple of the physics step "
+                         f"{physics_dt_s} s (ratio {control_dt_s / physics_dt_s:.6f})")
+    return n
 
 #: PyBullet's own start-up values (see the module docstring).
 BULLET_DEFAULTS = EngineSettings()

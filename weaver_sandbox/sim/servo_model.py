@@ -39,7 +39,7 @@ SLOW_PERIOD_S = 0.01
 
 
 def quantise_position_rad(q_rad: np.ndarray) -> np.ndarray:
-    """Joint angle as the encoder reports it: rounded to 1/4096 rev, rad."""
+    """Joint angle as the encoder reports it: rounded to one encoder tick (``TICKS_PER_RAD``), rad."""
     return np.rint(np.asarray(q_rad) * TICKS_PER_RAD) / TICKS_PER_RAD
 
 

@@ -9,11 +9,11 @@ Rates
 -----
 Control period ``control_dt_s`` = 1/38 s by default: the real robot's servo bus ran at 38 Hz (table
 III). The physics step ``physics_dt_s`` must divide it exactly (checked to 1e-9 relative; ValueError
-otherwise); it defaults to the reference profile's 30 substeps (1140 Hz,
-:data:`weaver_sandbox.sim.engine.REFERENCE_SUBSTEPS`, the scenarios' ``sim.physics_rate_hz``; D-150):
+otherwise, :func:`~weaver_sandbox.sim.engine.substeps_for`); it defaults to the reference profile's
+:data:`~weaver_sandbox.sim.engine.REFERENCE_SUBSTEPS` substeps per tick (the scenarios' ``sim.physics_rate_hz``; D-150):
 the servo model's position loop runs every physics step like the ~1 kHz firmware loop it models; explicit
 integration of the servo torque is stable with the armature in the link inertias (urdf_gen) at a
-margin of about 3 at 1140 Hz (D-030); the 100 Hz IMU is sampled on its own clock at the first
+margin of about 3 at the reference rate (D-030); the 100 Hz IMU is sampled on its own clock at the first
 physics step at or after each instant (<= one step of lag).
 
 Bullet's solver and contact parameters come from ``engine`` (:mod:`weaver_sandbox.sim.engine`; PyBullet's
@@ -33,7 +33,6 @@ Determinism: no wall-clock, no global RNG; noise comes only from generators the 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -43,10 +42,8 @@ from weaver_sandbox.sim.quiet import quiet_stdout_fd
 
 with quiet_stdout_fd((1, 2)):
     import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from weaver_sandbox.assets import DEFAULT_URDF
-from weaver_sandbox.core import paper
 from weaver_sandbox.core.interface import Observation
 from weaver_sandbox.core.kinematics import (
     body_from_coxa,
@@ -56,41 +53,20 @@ from weaver_sandbox.core.kinematics import (
     world_from_body,
 )
 from weaver_sandbox.core.robot import GRAVITY_M_S2, JOINT_NAMES, N_JOINTS, N_LEGS, WEAVER, WeaverParams
+from weaver_sandbox.sim.client import connect
 from weaver_sandbox.sim.contact import FootContactDriver, FootFriction, StickSlipFriction, SurfaceMap
-from weaver_sandbox.sim.engine import REFERENCE_SUBSTEPS, EngineSettings, configure_engine
+from weaver_sandbox.sim.engine import (
+    DEFAULT_CONTROL_DT_S,
+    DEFAULT_PHYSICS_DT_S,
+    EngineSettings,
+    configure_engine,
+    substeps_for,
+)
 from weaver_sandbox.sim.flat_ground import FlatGround, Terrain
 from weaver_sandbox.sim.ground_truth import GroundTruth, classify_contacts
 from weaver_sandbox.sim.imu_model import ImuModel
 from weaver_sandbox.sim.pose import cross3, ground_plane_tilt, quaternion_matrix, rpy_from_quaternion
 from weaver_sandbox.sim.servo_model import PidGains, ServoBank, quantise_position_rad
-
-DEFAULT_CONTROL_DT_S = 1.0 / paper.SERVO_BUS_RATE_HZ
-DEFAULT_PHYSICS_DT_S = DEFAULT_CONTROL_DT_S / REFERENCE_SUBSTEPS
-_RATIO_RTOL = 1e-9
-
-
-class _Client(BulletClient):
-    """BulletClient whose ``__del__`` is a no-op when Ctrl-C interrupted its constructor.
-
-    ``BulletClient.__del__`` reads ``self._client``; if the connection never finished, the lookup
-    falls through to the pybullet module and prints a traceback at exit. Class-level defaults make
-    the half-built object look disconnected instead.
-    """
-
-    _client = -1
-    _pid = -1
-
-
-def substeps_for(control_dt_s: float, physics_dt_s: float) -> int:
-    """The integer n with control_dt_s = n * physics_dt_s; ValueError if there is none."""
-    for name, value in (("control_dt_s", control_dt_s), ("physics_dt_s", physics_dt_s)):
-        if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f"{name} must be finite and > 0, got {value}")
-    n = round(control_dt_s / physics_dt_s)
-    if n < 1 or abs(n * physics_dt_s - control_dt_s) > _RATIO_RTOL * control_dt_s:
-        raise ValueError(f"control period {control_dt_s} s is not an integer multiple of the physics step "
-                         f"{physics_dt_s} s (ratio {control_dt_s / physics_dt_s:.6f})")
-    return n
 
 
 class SimRobot:
@@ -147,8 +123,7 @@ class SimRobot:
         self._k_c = np.tile(params.k_c_nm_per_a, (N_LEGS, 1))
         self._lower = np.array(params.joint_lower_rad)
         self._upper = np.array(params.joint_upper_rad)
-        with quiet_stdout_fd():
-            self.client = _Client(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self.client = connect(gui)
         self._build_world(Path(urdf_path))
         self.engine = configure_engine(self.client, engine)
         model = foot_friction if foot_friction is not None else StickSlipFriction(SurfaceMap.for_terrain(self.terrain))
