@@ -7,18 +7,15 @@ from click.testing import CliRunner
 from weaver_sandbox.cli import main
 from weaver_sandbox.sim.urdf_gen import generate_urdf
 
+from support.cli import assert_one_line_exit_2
+
 
 def _urdf(*args):
     return CliRunner().invoke(main, ["urdf", *args])
 
 
 def _one_line_exit_2(res, *needles):
-    assert res.exit_code == 2, res.output
-    assert "Traceback" not in res.output and not isinstance(res.exception, (OSError, ValueError)), res.output
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "--out" in lines[0] and len(lines[0]) < 400, res.stderr
-    for needle in needles:
-        assert needle in lines[0], lines[0]
+    assert_one_line_exit_2(res, "--out", *needles)
 
 
 def test_an_existing_file_is_kept_unless_overwrite(tmp_path):

@@ -9,6 +9,8 @@ from click.testing import CliRunner
 
 from weaver_sandbox.cli import main
 
+from support.cli import assert_one_line_exit_2
+
 RUN = ["run", "flat", "--duration", "0.5", "--no-plots"]
 
 
@@ -20,12 +22,7 @@ def _run(tmp_path, video, *extra):
 
 def _refused(res, out, *needles):
     """Exit 2, one line naming --video, no traceback, and the simulation never ran (no --out, no partials)."""
-    assert res.exit_code == 2, res.output
-    assert "Traceback" not in res.output and not isinstance(res.exception, (OSError, ValueError)), res.output
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "--video" in lines[0] and len(lines[0]) < 400, res.stderr
-    for needle in needles:
-        assert needle in lines[0], lines[0]
+    assert_one_line_exit_2(res, "--video", *needles)
     assert not out.exists()
     assert not [p for p in out.parent.iterdir() if ".partial" in p.name]
 
